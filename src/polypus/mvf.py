@@ -29,6 +29,9 @@ import numpy as np
 #: zero normal force or at its friction limit.
 BINDING_RTOL = 1e-5
 
+#: Solver used when none is named (by the pipeline and the command line).
+DEFAULT_SOLVER = "reference"
+
 
 class InfeasibleGraspError(ValueError):
     """Raised by callers that need a finite MVF where the grasp cannot hold."""
@@ -247,7 +250,7 @@ def solve_mvf(
     n_G: np.ndarray,
     mu: float,
     wrench: np.ndarray,
-    solver: str = "reference",
+    solver: str = DEFAULT_SOLVER,
 ) -> MVFSolution:
     """Solve the MVF program at every step with the named solver.
 

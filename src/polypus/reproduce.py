@@ -1,0 +1,117 @@
+"""Reproduce the paper's figures and numbers from the built-in scenarios."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from .mvf import DEFAULT_SOLVER, solve_mvf
+from .pipeline import ScenarioResult, build_body, solve_scenario, wrench_along
+from .scenario import Scenario, builtin_names, load_scenario
+
+#: The paper's figures: (file stem, scenario names, abscissa, title).
+PAPER_FIGURES = [
+    ("fig05_box_rotation_time", ["paper-box-T0.6", "paper-box-T1.2", "paper-box-T30"], "angle",
+     "Fig. 5: box, MVF vs angle for rotation times T"),
+    ("fig06_box_friction", ["paper-box-mu0.2", "paper-box-mu0.6", "paper-box-mu1.0"], "time",
+     "Fig. 6: box, 1 s rotation with 0.1 s holds, friction mu"),
+    ("fig07_trapezoid_rotation_time",
+     ["paper-trapezoid-T0.6", "paper-trapezoid-T1.2", "paper-trapezoid-T30"], "angle",
+     "Fig. 7: trapezoid, MVF vs angle for rotation times T"),
+    ("fig08_trapezoid_friction",
+     ["paper-trapezoid-mu0.2", "paper-trapezoid-mu0.6", "paper-trapezoid-mu1.0"], "time",
+     "Fig. 8: trapezoid, 1 s rotation with 0.1 s holds, friction mu"),
+    ("fig10_spheres", ["paper-sphere-3L", "paper-sphere-4L", "paper-sphere-6L"], "time",
+     "Fig. 10: spheres of radius 3L, 4L, 6L, four fingers"),
+]
+
+
+@dataclass(frozen=True)
+class ComparisonRow:
+    """One line of the reproduction table."""
+
+    scenario: str
+    quantity: str
+    paper: float | None
+    polypus: float | None
+    note: str = ""
+
+    @property
+    def difference(self) -> float | None:
+        if self.paper is None or self.polypus is None:
+            return None
+        return self.polypus - self.paper
+
+    @property
+    def relative_difference(self) -> float | None:
+        d = self.difference
+        return None if d is None or self.paper == 0 else d / abs(self.paper)
+
+    def as_dict(self) -> dict:
+        return {"scenario": self.scenario, "quantity": self.quantity, "paper": self.paper,
+                "polypus": self.polypus, "difference": self.difference,
+                "relative_difference": self.relative_difference, "note": self.note}
+
+
+def paper_scenario_names() -> list[str]:
+    """The built-in scenarios that reproduce the paper (named ``paper-*``)."""
+    return [n for n in builtin_names() if n.startswith("paper-")]
+
+
+def reversed_lever_arm_peak(scenario: Scenario, result: ScenarioResult, solver: str) -> float:
+    """Peak MVF with the moment equation's lever arm read as G - P (Eq. 10 literally).
+
+    This is not physics: it shows where the paper's mu = 1.0 number comes from.
+    """
+    body = build_body(scenario)
+    wrench = wrench_along(body, result.kinematics)
+    wrench[:, 3:] *= -1.0  # (G - p) x f = -(p - G) x f: same as flipping the required moment
+    sol = solve_mvf(result.grasp.active_p_G, result.grasp.active_n_G, scenario.mu, wrench, solver)
+    return float(np.max(sol.mvf_N))
+
+
+def comparison_rows(scenario: Scenario, result: ScenarioResult, solver: str) -> list[ComparisonRow]:
+    """Rows for one scenario: every paper value, and polypus's main numbers."""
+    ours = result.summary()
+    rows = [ComparisonRow(scenario.name, ref.quantity, ref.value, ours[ref.quantity], ref.note)
+            for ref in scenario.paper]
+    given = {ref.quantity for ref in scenario.paper}
+    rows += [ComparisonRow(scenario.name, q, None, ours[q]) for q in ("peak_mvf_N", "final_mvf_N")
+             if q not in given]
+    if scenario.name == "paper-box-mu1.0":
+        rows.append(ComparisonRow(
+            scenario.name, "peak_mvf_N, Eq. 10 lever arm reversed", 14.8,
+            reversed_lever_arm_peak(scenario, result, solver),
+            "not physics: reproduces the paper's number, see the note above"))
+    return rows
+
+
+def run_paper_scenarios(solver: str = DEFAULT_SOLVER) -> tuple[dict[str, ScenarioResult], list[ComparisonRow]]:
+    """Solve every paper scenario; return the results and the comparison table."""
+    results: dict[str, ScenarioResult] = {}
+    rows: list[ComparisonRow] = []
+    for name in paper_scenario_names():
+        scenario = load_scenario(name)
+        result = solve_scenario(scenario, solver=solver)
+        results[name] = result
+        rows += comparison_rows(scenario, result, solver)
+    return results, rows
+
+
+def write_outputs(results: dict[str, ScenarioResult], rows: list[ComparisonRow], out_dir: str | Path) -> list[Path]:
+    """Write ``summary.json``, a CSV per scenario and the paper's figures."""
+    from .io import write_json, write_series_csv
+    from .plotting import plot_mvf
+
+    out = Path(out_dir)
+    written = [write_json({"scenarios": {n: r.summary() for n, r in results.items()},
+                           "comparison": [row.as_dict() for row in rows]}, out / "summary.json")]
+    written += [write_series_csv(r, out / f"{n}.csv") for n, r in results.items()]
+    for stem, names, x, title in PAPER_FIGURES:
+        present = [n for n in names if n in results]
+        if present:
+            labels = [n.rsplit("-", 1)[-1] for n in present]
+            written.append(plot_mvf([results[n] for n in present], labels, out / f"{stem}.png", x, title))
+    return written

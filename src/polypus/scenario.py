@@ -1,0 +1,199 @@
+"""Scenario files: a typed, validated description of one manipulation.
+
+A scenario is a TOML file with the tables ``[gripper]``, ``[body]``,
+``[grasp]`` and ``[motion]`` plus ``mu`` and ``dt_s`` at the top level (see
+the README for every field). Lengths are in millimetres and angles in degrees
+in the file, with the unit in the key; they are converted to SI when the
+scenario is assembled (:mod:`polypus.pipeline`). Unknown or misspelled keys
+are errors, and every error names the field and the allowed range.
+
+The paper's cases ship as built-in scenarios in ``polypus/scenarios``.
+"""
+
+from __future__ import annotations
+
+import tomllib
+from importlib import resources
+from pathlib import Path
+from typing import Annotated, Literal, Union
+
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+
+Vector3 = tuple[float, float, float]
+PositiveFloat = Annotated[float, Field(gt=0)]
+
+
+class ScenarioError(ValueError):
+    """Bad input: an unreadable file, an unknown scenario, a value out of range."""
+
+
+class _Strict(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+
+class GripperSpec(_Strict):
+    fingers: int = Field(2, ge=1, le=4, description="fingers, one per palm edge")
+    phalanxes: int = Field(3, ge=1, le=12, description="phalanxes (and cups) per finger")
+    phalanx_length_mm: PositiveFloat = 85.0
+    phalanx_height_mm: PositiveFloat = 45.0
+    phalanx_width_mm: PositiveFloat = 40.0
+    palm_side_mm: PositiveFloat = 100.0
+
+
+class BoxSpec(_Strict):
+    type: Literal["box"]
+    size_mm: tuple[PositiveFloat, PositiveFloat, PositiveFloat]
+    mass_kg: PositiveFloat
+
+
+class TrapezoidSpec(_Strict):
+    type: Literal["trapezoid"]
+    top_mm: PositiveFloat
+    bottom_mm: PositiveFloat
+    height_mm: PositiveFloat
+    thickness_mm: PositiveFloat
+    mass_kg: PositiveFloat
+
+
+class SphereSpec(_Strict):
+    type: Literal["sphere"]
+    radius_mm: PositiveFloat
+    mass_kg: PositiveFloat
+
+
+class PrismSpec(_Strict):
+    type: Literal["prism"]
+    vertices_mm: list[tuple[float, float]] = Field(min_length=3)
+    thickness_mm: PositiveFloat
+    mass_kg: PositiveFloat
+
+
+BodySpec = Annotated[Union[BoxSpec, TrapezoidSpec, SphereSpec, PrismSpec], Field(discriminator="type")]
+
+
+class GraspSpec(_Strict):
+    point_mm: Vector3 = Field(description="palm centre's foot on the surface, object frame")
+    finger_axis: Vector3 = (1.0, 0.0, 0.0)
+    standoff_mm: PositiveFloat | None = Field(None, description="palm to surface; default: phalanx height")
+    cup_stroke_mm: PositiveFloat = 10.0
+    max_tilt_deg: float = Field(20.0, gt=0, le=90)
+    max_hinge_deg: float = Field(90.0, gt=0, le=180)
+
+
+class RotationSpec(_Strict):
+    type: Literal["rotation"]
+    axis: Vector3 = (0.0, 0.0, 1.0)
+    pivot_mm: Vector3
+    theta_start_deg: float = 0.0
+    theta_end_deg: float
+    duration_s: PositiveFloat
+    t1_fraction: float = Field(1.0 / 3.0, gt=0, lt=1)
+    t2_fraction: float = Field(2.0 / 3.0, gt=0, lt=1)
+    hold_before_s: float = Field(0.0, ge=0)
+    hold_after_s: float = Field(0.0, ge=0)
+
+    @model_validator(mode="after")
+    def _switching_order(self) -> "RotationSpec":
+        if self.t2_fraction < self.t1_fraction:
+            raise ValueError("t2_fraction must be >= t1_fraction")
+        if all(a == 0 for a in self.axis):
+            raise ValueError("axis must not be the zero vector")
+        return self
+
+    @property
+    def total_s(self) -> float:
+        return self.hold_before_s + self.duration_s + self.hold_after_s
+
+
+MotionSpec = Annotated[Union[RotationSpec], Field(discriminator="type")]
+
+
+class PaperValue(_Strict):
+    quantity: Literal["peak_mvf_N", "peak_theta_deg", "peak_time_s", "final_mvf_N"]
+    value: float
+    note: str = ""
+
+
+class Scenario(_Strict):
+    name: str
+    description: str = ""
+    figure: str = ""
+    mu: PositiveFloat = Field(description="Coulomb friction coefficient at the cups")
+    dt_s: PositiveFloat = Field(description="time step")
+    gripper: GripperSpec = GripperSpec()
+    body: BodySpec
+    grasp: GraspSpec
+    motion: MotionSpec
+    paper: list[PaperValue] = []
+
+    @model_validator(mode="after")
+    def _dt_within_motion(self) -> "Scenario":
+        if self.dt_s > self.motion.total_s:
+            raise ValueError(
+                f"dt_s must be <= the motion's total time ({self.motion.total_s} s), got {self.dt_s}"
+            )
+        return self
+
+
+def _format_validation_error(source: str, exc: ValidationError) -> str:
+    err = exc.errors()[0]
+    tags = {"box", "trapezoid", "sphere", "prism", "rotation", "function-after"}
+    loc = ".".join(str(p) for p in err["loc"] if str(p) not in tags and not str(p).startswith("function"))
+    msg = err["msg"].removeprefix("Value error, ")
+    if err["type"] == "extra_forbidden":
+        msg = "unknown key (misspelled?)"
+    elif err["type"] == "missing":
+        msg = "missing required field"
+    elif "input" in err and not isinstance(err["input"], dict):
+        msg += f" (got {err['input']!r})"
+    more = f" (and {len(exc.errors()) - 1} more)" if len(exc.errors()) > 1 else ""
+    return f"{source}: {loc or 'scenario'}: {msg}{more}"
+
+
+def parse_scenario(data: dict, source: str = "scenario") -> Scenario:
+    """Validate a scenario given as a dictionary (e.g. parsed TOML)."""
+    try:
+        return Scenario.model_validate(data)
+    except ValidationError as exc:
+        raise ScenarioError(_format_validation_error(source, exc)) from None
+
+
+def builtin_names() -> list[str]:
+    """Names of the built-in scenarios, sorted."""
+    folder = resources.files("polypus") / "scenarios"
+    return sorted(p.name.removesuffix(".toml") for p in folder.iterdir() if p.name.endswith(".toml"))
+
+
+def read_scenario_toml(name_or_path: str | Path) -> tuple[dict, str]:
+    """Raw TOML data of a built-in scenario name or a file path, and its source label."""
+    path = Path(name_or_path)
+    if path.suffix == ".toml" or path.exists():
+        if not path.is_file():
+            raise ScenarioError(f"{path}: no such scenario file")
+        text, source = _read_text(path), str(path)
+    else:
+        name = str(name_or_path)
+        if name not in builtin_names():
+            raise ScenarioError(
+                f"unknown scenario {name!r}: not a file and not a built-in "
+                f"(see `polypus scenarios`)"
+            )
+        text = (resources.files("polypus") / "scenarios" / f"{name}.toml").read_text(encoding="utf-8")
+        source = name
+    try:
+        return tomllib.loads(text), source
+    except tomllib.TOMLDecodeError as exc:
+        raise ScenarioError(f"{source}: not valid TOML: {exc}") from None
+
+
+def _read_text(path: Path) -> str:
+    try:
+        return path.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ScenarioError(f"{path}: cannot read: {exc}") from None
+
+
+def load_scenario(name_or_path: str | Path) -> Scenario:
+    """Load and validate a built-in scenario (by name) or a TOML file (by path)."""
+    data, source = read_scenario_toml(name_or_path)
+    return parse_scenario(data, source)
