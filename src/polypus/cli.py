@@ -23,7 +23,8 @@ EXIT_CANNOT_HOLD = 3
 
 app = typer.Typer(add_completion=False, no_args_is_help=True,
                   help="Minimum vacuum force of an articulated suction gripper along a trajectory.")
-console = Console()
+# Off a terminal Rich would wrap tables at 80 columns; logs and pipes read better wider.
+console = Console(width=None if sys.stdout.isatty() else 120)
 
 
 def fail(message: str, code: int = EXIT_BAD_INPUT) -> None:

@@ -146,11 +146,18 @@ class ScenarioResult:
 
     def series(self) -> dict:
         """Per-step time series, JSON-ready (MVF ``None`` where it cannot hold)."""
-        mvf = self.solution.mvf_N
+        sol = self.solution
+        numbers = self.grasp.active_indices + 1
+
+        def cups(flags: np.ndarray) -> list[list[int]]:
+            return [numbers[row].tolist() for row in flags]
+
         return {
             "t_s": self.kinematics.t_s.tolist(),
             "theta_deg": np.rad2deg(self.kinematics.theta_rad).tolist(),
-            "mvf_N": [float(v) if np.isfinite(v) else None for v in mvf],
+            "mvf_N": [float(v) if np.isfinite(v) else None for v in sol.mvf_N],
+            "cups_at_friction_limit": cups(sol.at_friction_limit),
+            "cups_at_zero_normal": cups(sol.at_zero_normal),
         }
 
 

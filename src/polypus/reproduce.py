@@ -100,6 +100,16 @@ def run_paper_scenarios(solver: str = DEFAULT_SOLVER) -> tuple[dict[str, Scenari
     return results, rows
 
 
+def _legend_label(name: str) -> str:
+    """'paper-box-T0.6' -> 'T = 0.6 s', 'paper-box-mu0.2' -> 'mu = 0.2', 'paper-sphere-3L' -> 'R = 3L'."""
+    tag = name.rsplit("-", 1)[-1]
+    if tag.startswith("mu"):
+        return f"mu = {tag[2:]}"
+    if tag.startswith("T"):
+        return f"T = {tag[1:]} s"
+    return f"R = {tag}"
+
+
 def write_outputs(results: dict[str, ScenarioResult], rows: list[ComparisonRow], out_dir: str | Path) -> list[Path]:
     """Write ``summary.json``, a CSV per scenario and the paper's figures."""
     from .io import write_json, write_series_csv
@@ -112,6 +122,6 @@ def write_outputs(results: dict[str, ScenarioResult], rows: list[ComparisonRow],
     for stem, names, x, title in PAPER_FIGURES:
         present = [n for n in names if n in results]
         if present:
-            labels = [n.rsplit("-", 1)[-1] for n in present]
+            labels = [_legend_label(n) for n in present]
             written.append(plot_mvf([results[n] for n in present], labels, out / f"{stem}.png", x, title))
     return written
