@@ -65,12 +65,16 @@ class Gripper:
         return self.n_fingers * self.n_phalanxes
 
 
-def rotation_about(axis: np.ndarray, angle_rad: float) -> np.ndarray:
-    """Rotation matrix of ``angle_rad`` about the unit vector ``axis`` (Rodrigues)."""
+def rotation_about(axis: np.ndarray, angle_rad: float | np.ndarray) -> np.ndarray:
+    """Rotation matrices of ``angle_rad`` about the unit vector ``axis`` (Rodrigues).
+
+    Returns a (3, 3) array for a scalar angle, (S, 3, 3) for S angles.
+    """
     a = np.asarray(axis, dtype=float)
     a = a / np.linalg.norm(a)
     K = np.array([[0, -a[2], a[1]], [a[2], 0, -a[0]], [-a[1], a[0], 0]])
-    return np.eye(3) + np.sin(angle_rad) * K + (1 - np.cos(angle_rad)) * (K @ K)
+    angle = np.asarray(angle_rad, dtype=float)[..., None, None]
+    return np.eye(3) + np.sin(angle) * K + (1 - np.cos(angle)) * (K @ K)
 
 
 def homogeneous(R: np.ndarray, p: np.ndarray) -> np.ndarray:

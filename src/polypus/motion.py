@@ -199,7 +199,7 @@ def rotation_about_pivot(
     e = np.asarray(axis_world, dtype=float)
     e = e / np.linalg.norm(e)
     theta, omega, alpha = law.evaluate(t_s, side)
-    R = np.stack([rotation_about(e, th) for th in theta])
+    R = rotation_about(e, theta)
     # A rotation about e leaves e unchanged, so the object-frame axis is e too.
     omega_G = np.outer(omega, e)
     alpha_G = np.outer(alpha, e)

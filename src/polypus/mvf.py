@@ -256,10 +256,14 @@ def solve_mvf(
 
     Parameters
     ----------
-    solver : {"reference"}
-        ``"reference"``: CVXPY with Clarabel.
+    solver : {"reference", "fast", "clarabel"}
+        ``"reference"``: CVXPY with Clarabel. ``"fast"``: the compiled,
+        batched interior-point method of :mod:`polypus.fastmvf`.
+        ``"clarabel"``: Clarabel called directly (data built once).
     """
-    solvers = {"reference": solve_mvf_reference}
+    from polypus.fastmvf import solve_mvf_clarabel, solve_mvf_fast  # lazy: fastmvf imports mvf
+
+    solvers = {"reference": solve_mvf_reference, "fast": solve_mvf_fast, "clarabel": solve_mvf_clarabel}
     if solver not in solvers:
         raise ValueError(f"solver must be one of {sorted(solvers)}, got {solver!r}")
     if not np.isfinite(mu) or mu <= 0:

@@ -44,6 +44,13 @@ def build_body(scenario: Scenario) -> bodies.Body:
         return bodies.Sphere(b.radius_mm * MM, b.mass_kg)
     if b.type == "prism":
         return bodies.PolygonPrism(np.asarray(b.vertices_mm) * MM, b.thickness_mm * MM, b.mass_kg)
+    if b.type == "mesh":
+        from .meshes import load_mesh_body
+
+        try:
+            return load_mesh_body(b.file, mass_kg=b.mass_kg, density_kg_m3=b.density_kg_m3, scale=b.scale)
+        except ValueError as exc:
+            raise ScenarioError(f"{scenario.name}: body.file: {exc}") from None
     raise ScenarioError(f"body.type: unknown body type {b.type!r}")
 
 
@@ -67,11 +74,21 @@ def build_kinematics(scenario: Scenario, dt_s: float | None = None, time_scale: 
     if not time_scale > 0:
         raise ScenarioError(f"time_scale must be > 0, got {time_scale}")
     m = scenario.motion
+    dt = scenario.dt_s if dt_s is None else dt_s
+    if m.type in ("path", "trajectory"):
+        from .paths import motion_from_spec
+
+        try:
+            motion = motion_from_spec(m, time_scale)
+        except ValueError as exc:
+            raise ScenarioError(f"{scenario.name}: motion: {exc}") from None
+        if not dt > 0 or dt > motion.total_s:
+            raise ScenarioError(f"dt_s must be in (0, {motion.total_s}] s (the motion's total time), got {dt}")
+        return motion.sample(dt)
     law = PiecewiseConstantAcceleration(
         np.deg2rad(m.theta_start_deg), np.deg2rad(m.theta_end_deg), m.duration_s * time_scale,
         m.t1_fraction, m.t2_fraction, m.hold_before_s, m.hold_after_s,
     )
-    dt = scenario.dt_s if dt_s is None else dt_s
     if not dt > 0 or dt > law.total_s:
         raise ScenarioError(f"dt_s must be in (0, {law.total_s}] s (the motion's total time), got {dt}")
     t, side = time_grid(law.total_s, dt, law.switching_times_s)

@@ -83,3 +83,156 @@ def plot_mvf(
         fig.savefig(tmp, dpi=120, format="png")
     plt.close(fig)
     return path
+
+
+# --- figures of the sweep and reproduce reports (issue 5): PNG bytes, for embedding ---
+
+
+def _png_bytes(fig) -> bytes:
+    import io as _io
+
+    buf = _io.BytesIO()
+    fig.tight_layout()
+    fig.savefig(buf, dpi=110, format="png")
+    plt.close(fig)
+    return buf.getvalue()
+
+
+def sweep_lines_png(
+    lines: Sequence[tuple[str, np.ndarray, np.ndarray]],
+    xlabel: str,
+    ylabel: str = "peak MVF per cup [N]",
+    title: str = "",
+) -> bytes:
+    """Line plot of a result against one varied input, one line per label.
+
+    Parameters
+    ----------
+    lines : sequence of (label, x, y)
+        ``y`` may hold NaN where a case failed or cannot hold.
+    """
+    fig, ax = plt.subplots(figsize=(6.4, 4.0))
+    for label, x, y in lines:
+        ax.plot(x, y, marker="o", ms=3, lw=1.3, label=label)
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(ylabel)
+    ax.grid(alpha=0.3)
+    if len(lines) > 1 or lines[0][0]:
+        ax.legend(fontsize=7)
+    if title:
+        ax.set_title(title, fontsize=10)
+    return _png_bytes(fig)
+
+
+def sweep_heatmap_png(
+    x: np.ndarray,
+    y: np.ndarray,
+    z: np.ndarray,
+    xlabel: str,
+    ylabel: str,
+    zlabel: str = "peak MVF per cup [N]",
+    title: str = "",
+) -> bytes:
+    """Heat map of ``z[j, i]`` over the grid ``x[i]``, ``y[j]`` (NaN shown blank)."""
+    fig, ax = plt.subplots(figsize=(6.4, 4.6))
+    mesh = ax.pcolormesh(_edges(x), _edges(y), np.ma.masked_invalid(z), shading="flat", cmap="viridis")
+    fig.colorbar(mesh, ax=ax, label=zlabel)
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(ylabel)
+    if title:
+        ax.set_title(title, fontsize=10)
+    return _png_bytes(fig)
+
+
+def _edges(v: np.ndarray) -> np.ndarray:
+    v = np.asarray(v, dtype=float)
+    if len(v) == 1:
+        return np.array([v[0] - 0.5, v[0] + 0.5])
+    mid = 0.5 * (v[1:] + v[:-1])
+    return np.r_[v[0] - (mid[0] - v[0]), mid, v[-1] + (v[-1] - mid[-1])]
+
+
+def mvf_curves_png(curves: Sequence[tuple[str, np.ndarray, np.ndarray]], title: str = "") -> bytes:
+    """MVF against time for a few cases: ``(label, t [s], MVF [N])`` each."""
+    fig, ax = plt.subplots(figsize=(6.4, 4.0))
+    for label, t, mvf in curves:
+        ax.plot(t, mvf, lw=1.3, label=label)
+    _mark_cups(ax, CUP_LINES_N)
+    ax.set_xlabel("time [s]")
+    ax.set_ylabel("minimum vacuum force per cup [N]")
+    ax.set_ylim(bottom=0)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=7)
+    if title:
+        ax.set_title(title, fontsize=10)
+    return _png_bytes(fig)
+
+
+def ranking_png(labels: Sequence[str], values: np.ndarray, xlabel: str = "peak MVF per cup [N]",
+                title: str = "") -> bytes:
+    """Horizontal bars, best (first) at the top."""
+    fig, ax = plt.subplots(figsize=(6.4, 0.8 + 0.28 * len(labels)))
+    pos = np.arange(len(labels))[::-1]
+    ax.barh(pos, values, color="tab:blue")
+    ax.set_yticks(pos, labels, fontsize=7)
+    ax.set_xlabel(xlabel)
+    ax.grid(alpha=0.3, axis="x")
+    if title:
+        ax.set_title(title, fontsize=10)
+    return _png_bytes(fig)
+
+
+def plot_grasp_candidates(
+    vertices_m: np.ndarray,
+    triangles: np.ndarray,
+    marks: Sequence[dict],
+    path: str | Path,
+    title: str = "",
+    up_axis: int = 1,
+) -> Path:
+    """The object in 3D with the best palm placements marked (a grasp search's picture).
+
+    Parameters
+    ----------
+    vertices_m, triangles : arrays
+        The surface mesh in the object frame [m] and its ``(F, 3)`` vertex indices.
+    marks : sequence of dict
+        One per placement, best first: ``label`` (str), ``palm_m`` (3,) the palm
+        centre and ``cups_m`` (K, 3) the active cups' contact points [m].
+    path : path
+        PNG file to write (atomically).
+    up_axis : int
+        Object axis drawn vertically (1: y, the world's vertical at the start of a path).
+    """
+    from mpl_toolkits.mplot3d.art3d import Poly3DCollection
+
+    order = [a for a in (0, 1, 2) if a != up_axis] + [up_axis]
+    names = [["x", "y", "z"][a] for a in order]
+    v_mm = np.asarray(vertices_m)[:, order] * 1e3
+    fig = plt.figure(figsize=(7.0, 6.0))
+    ax = fig.add_subplot(projection="3d")
+    ax.add_collection3d(Poly3DCollection(v_mm[np.asarray(triangles)], facecolor="0.85", edgecolor="0.6",
+                                         linewidth=0.2, alpha=0.35))
+    colours = plt.get_cmap("viridis")(np.linspace(0.0, 0.85, max(len(marks), 1)))
+    for mark, colour in zip(marks, colours):
+        cups = np.atleast_2d(mark["cups_m"])[:, order] * 1e3
+        palm = np.asarray(mark["palm_m"])[order] * 1e3
+        ax.scatter(*cups.T, s=14, color=colour, depthshade=False)
+        ax.scatter(*palm, s=60, marker="*", color=colour, edgecolor="k", linewidth=0.4, depthshade=False)
+        ax.text(*palm, f" {mark['label']}", fontsize=7, color="k")
+    lo, hi = v_mm.min(axis=0), v_mm.max(axis=0)
+    ax.set_xlim(lo[0], hi[0])
+    ax.set_ylim(lo[1], hi[1])
+    ax.set_zlim(lo[2], hi[2])
+    ax.set_box_aspect(np.maximum(hi - lo, 1e-9))
+    ax.set_xlabel(f"{names[0]} [mm]")
+    ax.set_ylabel(f"{names[1]} [mm]")
+    ax.set_zlabel(f"{names[2]} [mm]")
+    if title:
+        ax.set_title(title, fontsize=10)
+    fig.tight_layout()
+    path = Path(path)
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, dpi=120, format="png")
+    plt.close(fig)
+    return path

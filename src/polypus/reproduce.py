@@ -111,17 +111,22 @@ def _legend_label(name: str) -> str:
 
 
 def write_outputs(results: dict[str, ScenarioResult], rows: list[ComparisonRow], out_dir: str | Path) -> list[Path]:
-    """Write ``summary.json``, a CSV per scenario and the paper's figures."""
+    """Write ``summary.json``, a CSV per scenario, the paper's figures and ``report.html``."""
     from .io import write_json, write_series_csv
     from .plotting import plot_mvf
+    from .report import reproduce_report
 
     out = Path(out_dir)
     written = [write_json({"scenarios": {n: r.summary() for n, r in results.items()},
                            "comparison": [row.as_dict() for row in rows]}, out / "summary.json")]
     written += [write_series_csv(r, out / f"{n}.csv") for n, r in results.items()]
+    figures: list[tuple[str, Path]] = []
     for stem, names, x, title in PAPER_FIGURES:
         present = [n for n in names if n in results]
         if present:
             labels = [_legend_label(n) for n in present]
-            written.append(plot_mvf([results[n] for n in present], labels, out / f"{stem}.png", x, title))
+            figures.append((title, plot_mvf([results[n] for n in present], labels, out / f"{stem}.png",
+                                            x, title)))
+    written += [png for _, png in figures]
+    written.append(reproduce_report(results, rows, figures, out / "report.html"))
     return written

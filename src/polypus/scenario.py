@@ -68,7 +68,24 @@ class PrismSpec(_Strict):
     mass_kg: PositiveFloat
 
 
-BodySpec = Annotated[Union[BoxSpec, TrapezoidSpec, SphereSpec, PrismSpec], Field(discriminator="type")]
+class MeshSpec(_Strict):
+    """A triangle mesh (STL, OBJ, PLY): a built-in mesh name or a file relative to the scenario."""
+
+    type: Literal["mesh"]
+    file: str = Field(min_length=1, description="built-in mesh name (see polypus.meshes) or mesh file")
+    mass_kg: PositiveFloat | None = None
+    density_kg_m3: PositiveFloat | None = None
+    scale: PositiveFloat = Field(1.0, description="metres per mesh unit (0.001 for a mesh in mm)")
+
+    @model_validator(mode="after")
+    def _mass_or_density(self) -> "MeshSpec":
+        if (self.mass_kg is None) == (self.density_kg_m3 is None):
+            raise ValueError("give exactly one of mass_kg and density_kg_m3")
+        return self
+
+
+BodySpec = Annotated[Union[BoxSpec, TrapezoidSpec, SphereSpec, PrismSpec, MeshSpec],
+                     Field(discriminator="type")]
 
 
 class GraspSpec(_Strict):
@@ -105,7 +122,120 @@ class RotationSpec(_Strict):
         return self.hold_before_s + self.duration_s + self.hold_after_s
 
 
-MotionSpec = Annotated[Union[RotationSpec], Field(discriminator="type")]
+class _SegmentLaw(_Strict):
+    law: Literal["piecewise-constant", "quintic"] = "piecewise-constant"
+    t1_fraction: float = Field(1.0 / 3.0, gt=0, lt=1)
+    t2_fraction: float = Field(2.0 / 3.0, gt=0, lt=1)
+
+    @model_validator(mode="after")
+    def _switching_order(self):
+        if self.t2_fraction < self.t1_fraction:
+            raise ValueError("t2_fraction must be >= t1_fraction")
+        return self
+
+
+class TranslationSegmentSpec(_SegmentLaw):
+    type: Literal["translation"]
+    name: str = ""
+    vector_mm: Vector3 = Field(description="displacement of the object, world frame")
+    duration_s: PositiveFloat
+
+
+class RotationSegmentSpec(_SegmentLaw):
+    type: Literal["rotation"]
+    name: str = ""
+    axis: Vector3 = Field(description="rotation axis, world frame (right-hand rule)")
+    point_mm: Vector3 = Field(description="a point of the axis, world frame")
+    angle_deg: float
+    duration_s: PositiveFloat
+
+    @model_validator(mode="after")
+    def _nonzero_axis(self) -> "RotationSegmentSpec":
+        if all(a == 0 for a in self.axis):
+            raise ValueError("axis must not be the zero vector")
+        return self
+
+
+class HoldSegmentSpec(_Strict):
+    type: Literal["hold"]
+    name: str = ""
+    duration_s: PositiveFloat
+
+
+SegmentSpec = Annotated[Union[TranslationSegmentSpec, RotationSegmentSpec, HoldSegmentSpec],
+                        Field(discriminator="type")]
+
+
+class PathFile(_Strict):
+    """A named path file (``polypus/scenarios/paths/*.toml``)."""
+
+    name: str = ""
+    description: str = ""
+    segments: list[SegmentSpec] = Field(min_length=1)
+
+
+class PathSpec(_Strict):
+    """A chain of segments (see :mod:`polypus.paths`): inline, or from a named path file.
+
+    ``source`` is a built-in path name (``polypus/scenarios/paths``) or a path
+    TOML file relative to the scenario; its segments are read in at validation.
+    The world frame is the object frame at the start; gravity is world -y.
+    """
+
+    type: Literal["path"]
+    source: str | None = None
+    segments: list[SegmentSpec] = Field(default_factory=list)
+
+    @model_validator(mode="before")
+    @classmethod
+    def _read_source(cls, data):
+        if isinstance(data, dict) and data.get("source") and "segments" not in data:
+            from .paths import read_path_toml
+
+            raw, label = read_path_toml(str(data["source"]))
+            try:
+                path_file = PathFile.model_validate(raw)
+            except ValidationError as exc:
+                raise ValueError(_format_validation_error(label, exc)) from None
+            data = {**data, "segments": [s.model_dump() for s in path_file.segments]}
+        return data
+
+    @model_validator(mode="after")
+    def _has_segments(self) -> "PathSpec":
+        if not self.segments:
+            raise ValueError("a path needs segments: give [[motion.segments]] or source = a path name")
+        return self
+
+    @property
+    def total_s(self) -> float:
+        t = 0.0
+        for s in self.segments:
+            t = t + s.duration_s
+        return t
+
+
+class TrajectoryCSVSpec(_Strict):
+    """A sampled pose (CSV: t_s, x_m, y_m, z_m, qw, qx, qy, qz), file relative to the scenario."""
+
+    type: Literal["trajectory"]
+    file: str = Field(min_length=1)
+
+    @model_validator(mode="after")
+    def _readable(self) -> "TrajectoryCSVSpec":
+        from .paths import read_trajectory_csv
+
+        read_trajectory_csv(self.file)
+        return self
+
+    @property
+    def total_s(self) -> float:
+        from .paths import read_trajectory_csv
+
+        t = read_trajectory_csv(self.file)[0]
+        return float(t[-1] - t[0])
+
+
+MotionSpec = Annotated[Union[RotationSpec, PathSpec, TrajectoryCSVSpec], Field(discriminator="type")]
 
 
 class PaperValue(_Strict):
@@ -137,7 +267,8 @@ class Scenario(_Strict):
 
 def _format_validation_error(source: str, exc: ValidationError) -> str:
     err = exc.errors()[0]
-    tags = {"box", "trapezoid", "sphere", "prism", "rotation", "function-after"}
+    tags = {"box", "trapezoid", "sphere", "prism", "rotation", "function-after",
+            "mesh", "path", "trajectory", "translation", "hold"}
     loc = ".".join(str(p) for p in err["loc"] if str(p) not in tags and not str(p).startswith("function"))
     msg = err["msg"].removeprefix("Value error, ")
     if err["type"] == "extra_forbidden":
@@ -196,4 +327,26 @@ def _read_text(path: Path) -> str:
 def load_scenario(name_or_path: str | Path) -> Scenario:
     """Load and validate a built-in scenario (by name) or a TOML file (by path)."""
     data, source = read_scenario_toml(name_or_path)
+    if Path(source).is_file():
+        data = _resolve_files(data, Path(source).parent)
     return parse_scenario(data, source)
+
+
+def _resolve_files(data: dict, folder: Path) -> dict:
+    """Read the files a scenario names (mesh, path source, trajectory) relative to its folder.
+
+    A name that is not a file there is left as it is: a built-in mesh or path
+    name, or a path relative to the working directory.
+    """
+    def resolve(section: str, key: str) -> None:
+        table = data.get(section)
+        if isinstance(table, dict) and isinstance(table.get(key), str):
+            candidate = folder / table[key]
+            if not Path(table[key]).is_absolute() and candidate.is_file():
+                data[section] = {**table, key: str(candidate)}
+
+    data = dict(data)
+    resolve("body", "file")
+    resolve("motion", "source")
+    resolve("motion", "file")
+    return data

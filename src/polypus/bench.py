@@ -1,0 +1,371 @@
+"""Benchmark of the MVF solvers (issue 6).
+
+In one run and on the same problems (the Case I box trajectory at dt = 1 ms,
+the 12-cup sphere grasp, random 6- to 24-cup grasps) this times CVXPY rebuilt
+per step, CVXPY with Parameters (the reference), Clarabel called directly and
+the fast solver on one core and on all cores, and reports the largest
+relative MVF difference from Clarabel. It also measures the scaling with the
+number of steps and of cups, the peak memory, the whole-trajectory time and
+the cold-start (compilation) cost.
+
+Run ``python benchmarks/bench_solver.py [--quick] [--json] [--plot PATH]``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import subprocess
+import sys
+import tempfile
+import time
+import tracemalloc
+
+import numpy as np
+
+from polypus.fastmvf import (
+    default_threads,
+    fast_path_stats,
+    solve_mvf_clarabel,
+    solve_mvf_fast,
+    solve_mvf_fast_many,
+)
+from polypus.mvf import equilibrium_matrix, solve_mvf_reference
+
+METHODS = ("cvxpy_rebuild", "cvxpy_param", "clarabel_direct", "fast_1core", "fast_all_cores")
+#: Issue 6's speed targets (one core): us per step for 6 and 12 cups, ms for the whole trajectory.
+TARGETS = {"6 cups us/step": 3.0, "12 cups us/step": 8.0, "paper-box-mu0.6 trajectory ms": 5.0}
+
+
+# ----------------------------------------------------------------------------
+# Problems
+# ----------------------------------------------------------------------------
+
+
+def scenario_problem(name: str, dt_s: float | None = None):
+    """Cup geometry, friction and required wrench of a built-in scenario.
+
+    Returns
+    -------
+    p_G, n_G : (K, 3) arrays [m], mu : float, wrench : (S, 6) array [N, N m]
+    """
+    from polypus import pipeline
+    from polypus.scenario import load_scenario
+
+    sc = load_scenario(name)
+    gripper, body = pipeline.build_gripper(sc), pipeline.build_body(sc)
+    grasp = pipeline.build_grasp(sc, gripper, body)
+    wrench = pipeline.wrench_along(body, pipeline.build_kinematics(sc, dt_s))
+    return grasp.active_p_G, grasp.active_n_G, sc.mu, wrench
+
+
+def random_problems(seed: int, n_geoms: int, steps: int):
+    """Random plate and sphere-cap grasps with 6 to 24 cups and physical loads."""
+    rng = np.random.default_rng(seed)
+    out = []
+    for g in range(n_geoms):
+        K = int(rng.integers(6, 25))
+        if g % 2:
+            th, ph = rng.uniform(0, 1.0, K), rng.uniform(0, 2 * np.pi, K)
+            n = np.c_[np.sin(th) * np.cos(ph), np.sin(th) * np.sin(ph), np.cos(th)]
+            p = 0.34 * n
+        else:
+            p = np.c_[rng.uniform(-0.3, 0.3, K), rng.uniform(-0.2, 0.2, K), np.full(K, 0.1)]
+            n = np.tile([0.0, 0.0, 1.0], (K, 1)) + 0.15 * rng.normal(size=(K, 3))
+            n /= np.linalg.norm(n, axis=1, keepdims=True)
+        m = rng.uniform(1, 10)
+        w = np.c_[m * (np.array([0, 0, 9.81]) + 4 * rng.normal(size=(steps, 3))), m * 0.05 * rng.normal(size=(steps, 3))]
+        out.append((p, n, float(rng.uniform(0.3, 1.0)), w))
+    return out
+
+
+# ----------------------------------------------------------------------------
+# Timers
+# ----------------------------------------------------------------------------
+
+
+def _cvxpy_rebuild(p, n, mu, wrench):
+    """CVXPY problem built and solved from scratch at every step."""
+    for w in wrench:
+        solve_mvf_reference(p, n, mu, w[None])
+
+
+def _best_time(fn, repeat: int) -> float:
+    """Best wall time of ``repeat`` calls [s] (the least disturbed run)."""
+    best = np.inf
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        fn()
+        best = min(best, time.perf_counter() - t0)
+    return best
+
+
+def _subset(wrench, count):
+    idx = np.linspace(0, len(wrench) - 1, min(count, len(wrench))).astype(int)
+    return wrench[idx]
+
+
+def time_problem(name, groups, sub_rebuild, sub_param, repeat):
+    """Time every method on ``groups``: a list of (p, n, mu, wrench) (same problem set).
+
+    Returns the JSON row; ``subset_steps`` tells how many steps the CVXPY
+    methods were timed on.
+    """
+    steps = sum(len(g[3]) for g in groups)
+    us = {}
+    solve_mvf_reference(*groups[0][:3], groups[0][3][:1])  # CVXPY's first-use cost is not per step
+    t = sum(_best_time(lambda g=g: _cvxpy_rebuild(g[0], g[1], g[2], _subset(g[3], sub_rebuild)), 1) for g in groups)
+    us["cvxpy_rebuild"] = 1e6 * t / sum(min(sub_rebuild, len(g[3])) for g in groups)
+    t = sum(_best_time(lambda g=g: solve_mvf_reference(g[0], g[1], g[2], _subset(g[3], sub_param)), 1) for g in groups)
+    us["cvxpy_param"] = 1e6 * t / sum(min(sub_param, len(g[3])) for g in groups)
+    clar = []
+    t0 = time.perf_counter()
+    for g in groups:
+        clar.append(solve_mvf_clarabel(*g))
+    us["clarabel_direct"] = 1e6 * (time.perf_counter() - t0) / steps
+    by_k = {}
+    for i, g in enumerate(groups):
+        by_k.setdefault(len(g[0]), []).append(i)
+
+    def fast(threads):
+        out = [None] * len(groups)
+        for idx in by_k.values():
+            if len(idx) == 1:
+                g = groups[idx[0]]
+                out[idx[0]] = solve_mvf_fast(*g, threads=threads)
+                continue
+            S = max(len(groups[i][3]) for i in idx)
+            assert all(len(groups[i][3]) == S for i in idx)
+            sols = solve_mvf_fast_many(
+                np.stack([groups[i][0] for i in idx]), np.stack([groups[i][1] for i in idx]),
+                np.array([groups[i][2] for i in idx]), np.stack([groups[i][3] for i in idx]), threads=threads,
+            )
+            for i, s in zip(idx, sols):
+                out[i] = s
+        return out
+
+    fast(1)  # warm-up (compilation, caches)
+    us["fast_1core"] = 1e6 * _best_time(lambda: fast(1), repeat) / steps
+    fast(default_threads())
+    us["fast_all_cores"] = 1e6 * _best_time(lambda: fast(default_threads()), repeat) / steps
+    # The interior-point method alone (warm start off), for comparison.
+    solve_mvf_fast(*groups[0], threads=1, warm=False)
+    t = _best_time(lambda: [solve_mvf_fast(*g, threads=1, warm=False) for g in groups], max(1, repeat // 2))
+    us["fast_1core_ipm_only"] = 1e6 * t / steps
+    stats = [fast_path_stats(*g) for g in groups]
+    hits = sum(s["warm_hits"] for s in stats)
+    solved = sum(s["warm_hits"] + s["ipm_steps"] for s in stats)
+    sols = fast(1)
+    diff, mism = 0.0, 0
+    for s, c in zip(sols, clar):
+        mism += int((s.feasible != c.feasible).sum())
+        both = s.feasible & c.feasible
+        if both.any():
+            diff = max(diff, float(np.max(np.abs(s.mvf_N[both] - c.mvf_N[both]) / np.maximum(1.0, c.mvf_N[both]))))
+    return {
+        "name": name,
+        "cups": int(max(len(g[0]) for g in groups)) if len({len(g[0]) for g in groups}) == 1 else -1,
+        "cups_range": [int(min(len(g[0]) for g in groups)), int(max(len(g[0]) for g in groups))],
+        "steps": int(steps),
+        "max_rel_diff": diff,
+        "feasibility_mismatches": mism,
+        "subset_steps": {"cvxpy_rebuild": int(sum(min(sub_rebuild, len(g[3])) for g in groups)),
+                         "cvxpy_param": int(sum(min(sub_param, len(g[3])) for g in groups))},
+        "us_per_step": us,
+        "warm_hit_rate": hits / max(1, solved),
+        "ipm_steps": int(solved - hits),
+    }
+
+
+# ----------------------------------------------------------------------------
+# Scaling, memory, cold start
+# ----------------------------------------------------------------------------
+
+
+def scaling_steps(p, n, mu, wrench, sizes, repeat):
+    """Fast solver, one core: us per step vs number of steps (trajectory tiled)."""
+    out = []
+    for S in sizes:
+        w = np.resize(wrench, (S, 6))
+        solve_mvf_fast(p, n, mu, w[:10], threads=1)
+        t = _best_time(lambda: solve_mvf_fast(p, n, mu, w, threads=1), repeat if S <= 100_000 else 1)
+        tracemalloc.start()
+        solve_mvf_fast(p, n, mu, w, threads=1)
+        peak = tracemalloc.get_traced_memory()[1]
+        tracemalloc.stop()
+        out.append({"steps": int(S), "us_per_step": 1e6 * t / S, "peak_MiB": peak / 2**20})
+    return out
+
+
+def scaling_cups(wrench, cups, repeat):
+    """Fast solver, one core: us per step vs K (plate grasps, the box trajectory)."""
+    rng = np.random.default_rng(12)
+    out = []
+    for K in cups:
+        p = np.c_[rng.uniform(-0.3, 0.3, K), np.full(K, 0.25), rng.uniform(-0.05, 0.05, K)]
+        n = np.tile([0.0, 1.0, 0.0], (K, 1))
+        solve_mvf_fast(p, n, 0.6, wrench[:10], threads=1)
+        t = _best_time(lambda: solve_mvf_fast(p, n, 0.6, wrench, threads=1), repeat)
+        out.append({"cups": int(K), "us_per_step": 1e6 * t / len(wrench)})
+    return out
+
+
+_COLD = (
+    "import time; t=time.perf_counter(); "
+    "from polypus.bench import scenario_problem; from polypus.fastmvf import solve_mvf_fast; "
+    "p,n,mu,w=scenario_problem('paper-box-mu0.6'); t1=time.perf_counter(); "
+    "solve_mvf_fast(p,n,mu,w); t2=time.perf_counter(); print(t1-t, t2-t1)"
+)
+
+
+def cold_start() -> dict:
+    """Wall time of a fresh process solving paper-box-mu0.6 [s], with and without numba's cache."""
+    def run(env):
+        t0 = time.perf_counter()
+        out = subprocess.run([sys.executable, "-c", _COLD], env=env, capture_output=True, text=True, check=True)
+        total = time.perf_counter() - t0
+        setup, solve = map(float, out.stdout.split())
+        return {"process_s": total, "import_and_problem_s": setup, "first_solve_s": solve}
+
+    with tempfile.TemporaryDirectory() as tmp:
+        env = dict(os.environ, NUMBA_CACHE_DIR=tmp)
+        no_cache = run(env)  # empty cache directory: compiles everything
+        cached = run(env)  # the cache written by the previous run
+    return {"no_cache": no_cache, "cached": cached}
+
+
+# ----------------------------------------------------------------------------
+# Entry points
+# ----------------------------------------------------------------------------
+
+
+def run_benchmark(quick: bool = False, full: bool = False) -> dict:
+    """Run the whole benchmark.
+
+    Parameters
+    ----------
+    quick : bool
+        Fewer steps and repetitions (a smoke run, about a minute).
+    full : bool
+        Also the 1e6-step point of the scaling series.
+
+    Returns
+    -------
+    dict
+        ``{"problems": [...], "scaling_steps": [...], "scaling_cups": [...],
+        "trajectory_ms": {...}, "cold_start": {...}, "threads": int}``.
+    """
+    repeat = 3 if quick else 7
+    sub_rebuild, sub_param = (5, 30) if quick else (20, 200)
+    box = scenario_problem("paper-box-mu0.6", 0.001)
+    sphere = scenario_problem("paper-sphere-4L", 0.001)
+    rand = random_problems(seed=2024, n_geoms=12 if quick else 40, steps=20 if quick else 50)
+    problems = [
+        time_problem("paper-box-mu0.6 (Case I, dt 1 ms)", [box], sub_rebuild, sub_param, repeat),
+        time_problem("paper-sphere-4L (12 cups, dt 1 ms)", [sphere], sub_rebuild, sub_param, repeat),
+        time_problem("random 6-24 cups", rand, max(1, sub_rebuild // 5), max(2, sub_param // 10), repeat),
+    ]
+    sizes = [100, 1_000, 10_000, 100_000] + ([1_000_000] if full else [])
+    traj = {}
+    for label, threads in (("1core", 1), ("all_cores", default_threads())):
+        solve_mvf_fast(*box, threads=threads)
+        traj[label] = 1e3 * _best_time(lambda t=threads: solve_mvf_fast(*box, threads=t), repeat)
+    return {
+        "threads": default_threads(),
+        "problems": problems,
+        "scaling_steps": scaling_steps(*box, sizes[:3] if quick else sizes, repeat),
+        "scaling_cups": scaling_cups(box[3], [6, 9, 12, 18, 24], repeat),
+        "trajectory_ms": {"steps": int(len(box[3])), **traj},
+        "cold_start": cold_start(),
+    }
+
+
+def target_values(result: dict) -> dict:
+    """The measured values that issue 6's targets apply to (keys of :data:`TARGETS`)."""
+    by_name = {p["name"].split()[0]: p for p in result["problems"]}
+    return {
+        "6 cups us/step": by_name["paper-box-mu0.6"]["us_per_step"]["fast_1core"],
+        "12 cups us/step": by_name["paper-sphere-4L"]["us_per_step"]["fast_1core"],
+        "paper-box-mu0.6 trajectory ms": result["trajectory_ms"]["1core"],
+    }
+
+
+def format_table(result: dict) -> str:
+    """Human-readable tables of :func:`run_benchmark`'s result."""
+    lines = []
+    head = f"{'problem':36s} {'K':>5s} {'steps':>6s} " + " ".join(f"{m:>15s}" for m in METHODS) + f" {'max rel diff':>12s}"
+    lines += ["us per step (ratio to fast_1core); CVXPY timed on a subset of steps (see 'subset')", head]
+    for p in result["problems"]:
+        us = p["us_per_step"]
+        K = str(p["cups"]) if p["cups"] > 0 else f"{p['cups_range'][0]}-{p['cups_range'][1]}"
+        cells = " ".join(f"{us[m]:8.1f} ({us[m] / us['fast_1core']:4.0f}x)" if us[m] / us["fast_1core"] >= 9.5
+                         else f"{us[m]:8.2f} ({us[m] / us['fast_1core']:4.2f}x)" for m in METHODS)
+        lines.append(f"{p['name']:36s} {K:>5s} {p['steps']:6d} {cells} {p['max_rel_diff']:12.2e}")
+        lines.append(f"{'':36s} subset: cvxpy_rebuild {p['subset_steps']['cvxpy_rebuild']} steps, "
+                     f"cvxpy_param {p['subset_steps']['cvxpy_param']} steps; feasibility mismatches: "
+                     f"{p['feasibility_mismatches']}")
+        lines.append(f"{'':36s} warm-path hit rate {100 * p['warm_hit_rate']:.2f} % ({p['ipm_steps']} steps by the "
+                     f"IPM); IPM only (warm start off), 1 core: {us['fast_1core_ipm_only']:.2f} us/step")
+    lines.append(f"\nthreads for fast_all_cores: {result['threads']}")
+    tr = result["trajectory_ms"]
+    lines.append(f"whole paper-box-mu0.6 trajectory ({tr['steps']} steps, after warm-up): "
+                 f"{tr['1core']:.2f} ms on 1 core, {tr['all_cores']:.2f} ms on all cores")
+    lines.append("targets (1 core, end to end incl. Python setup): " + "; ".join(
+        f"{k} {v:.2f} <= {TARGETS[k]:g}: {'met' if v <= TARGETS[k] else 'MISSED'}"
+        for k, v in target_values(result).items()))
+    lines.append("\nscaling with steps (fast, 1 core):   steps   us/step   peak MiB")
+    for r in result["scaling_steps"]:
+        lines.append(f"{'':38s}{r['steps']:8d} {r['us_per_step']:9.2f} {r['peak_MiB']:10.2f}")
+    lines.append("scaling with cups (fast, 1 core):     K   us/step")
+    for r in result["scaling_cups"]:
+        lines.append(f"{'':38s}{r['cups']:4d} {r['us_per_step']:9.2f}")
+    cs = result["cold_start"]
+    lines.append("\ncold start, fresh process solving paper-box-mu0.6 (fast):")
+    for k in ("no_cache", "cached"):
+        c = cs[k]
+        lines.append(f"  {k:9s}: process {c['process_s']:.2f} s (import + problem {c['import_and_problem_s']:.2f} s, "
+                     f"first solve incl. compile/load {c['first_solve_s']:.2f} s)")
+    return "\n".join(lines)
+
+
+def plot_scaling(result: dict, path: str) -> None:
+    """Write the scaling series (time per step vs steps and vs K) to ``path``."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, (a1, a2, a3) = plt.subplots(1, 3, figsize=(12, 3.6))
+    st = result["scaling_steps"]
+    a1.semilogx([r["steps"] for r in st], [r["us_per_step"] for r in st], "o-")
+    a1.set(xlabel="steps", ylabel="us per step (1 core)", title="time per step vs steps", ylim=(0, None))
+    a2.loglog([r["steps"] for r in st], [r["peak_MiB"] for r in st], "o-")
+    a2.set(xlabel="steps", ylabel="peak memory [MiB]", title="memory vs steps")
+    ck = result["scaling_cups"]
+    a3.plot([r["cups"] for r in ck], [r["us_per_step"] for r in ck], "o-")
+    a3.set(xlabel="cups K", ylabel="us per step (1 core)", title="time per step vs K", ylim=(0, None))
+    for a in (a1, a2, a3):
+        a.grid(True, which="both", alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Command-line entry: ``--quick``, ``--full``, ``--json``, ``--plot PATH``."""
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--quick", action="store_true", help="fewer steps and repetitions")
+    ap.add_argument("--full", action="store_true", help="include the 1e6-step scaling point")
+    ap.add_argument("--json", action="store_true", help="print the result as one JSON object")
+    ap.add_argument("--plot", metavar="PATH", help="write the scaling plot (PNG) to PATH")
+    args = ap.parse_args(argv)
+    result = run_benchmark(quick=args.quick, full=args.full)
+    if args.plot:
+        plot_scaling(result, args.plot)
+    print(json.dumps(result, indent=1) if args.json else format_table(result))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,268 @@
+"""3D paths (segment chains) and sampled CSV trajectories."""
+
+import numpy as np
+import pytest
+
+from polypus.motion import PiecewiseConstantAcceleration, time_grid
+from polypus.paths import (
+    Hold,
+    PaperLaw,
+    Path,
+    QuinticLaw,
+    Rotation,
+    SampledTrajectory,
+    Translation,
+    path_from_spec,
+    read_trajectory_csv,
+    write_trajectory_csv,
+)
+from polypus.pipeline import build_kinematics, solve_scenario
+from polypus.scenario import ScenarioError, load_scenario, parse_scenario, read_scenario_toml
+
+BOX_SCENARIOS = ["paper-box-T0.6", "paper-box-T1.2", "paper-box-T30", "paper-box-mu0.2",
+                 "paper-box-mu0.6", "paper-box-mu1.0"]
+
+
+def as_path_scenario(name: str) -> dict:
+    """The planar scenario ``name`` rewritten as a path: hold, one rotation about z, hold."""
+    data, _ = read_scenario_toml(name)
+    data.pop("paper", None)
+    m = data["motion"]
+    segments = []
+    if m.get("hold_before_s", 0) > 0:
+        segments.append({"type": "hold", "duration_s": m["hold_before_s"]})
+    segments.append({"type": "rotation", "axis": m["axis"], "point_mm": m["pivot_mm"],
+                     "angle_deg": m["theta_end_deg"] - m.get("theta_start_deg", 0),
+                     "duration_s": m["duration_s"], "t1_fraction": m["t1_fraction"],
+                     "t2_fraction": m["t2_fraction"]})
+    if m.get("hold_after_s", 0) > 0:
+        segments.append({"type": "hold", "duration_s": m["hold_after_s"]})
+    data["motion"] = {"type": "path", "segments": segments}
+    return data
+
+
+@pytest.mark.parametrize("name", BOX_SCENARIOS)
+def test_single_rotation_about_z_reproduces_the_planar_box(name):
+    planar = solve_scenario(load_scenario(name))
+    path = solve_scenario(parse_scenario(as_path_scenario(name)))
+    np.testing.assert_array_equal(path.kinematics.t_s, planar.kinematics.t_s)
+    np.testing.assert_array_equal(path.kinematics.side, planar.kinematics.side)
+    np.testing.assert_allclose(path.kinematics.a_G, planar.kinematics.a_G, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(path.solution.mvf_N, planar.solution.mvf_N, rtol=1e-9, atol=1e-9)
+    ours, theirs = path.summary(), planar.summary()
+    for key in ("peak_mvf_N", "final_mvf_N", "peak_time_s", "peak_theta_deg"):
+        assert ours[key] == pytest.approx(theirs[key], rel=1e-9, abs=1e-9), key
+    assert {k: v for k, v in ours.items() if k not in ("peak_mvf_N", "final_mvf_N")} == \
+        {k: v for k, v in theirs.items() if k not in ("peak_mvf_N", "final_mvf_N")}
+
+
+def test_paper_law_is_the_motion_module_law():
+    law = PaperLaw(0.25, 0.6)
+    t, side = time_grid(2.0, 0.01, law.switching_times_s(0.5, 1.2))
+    ref = PiecewiseConstantAcceleration(0.0, 0.7, 1.2, 0.25, 0.6, hold_before_s=0.5).evaluate(t, side)
+    for a, b in zip(law.evaluate(0.7, 0.5, 1.2, t, side), ref):
+        np.testing.assert_array_equal(a, b)
+
+
+def test_quintic_law_is_smooth_rest_to_rest():
+    law = QuinticLaw()
+    t = np.linspace(-0.5, 2.5, 30001)
+    q, dq, ddq = law.evaluate(2.0, 0.0, 2.0, t, np.zeros(len(t), int))
+    assert q[0] == 0 and q[-1] == pytest.approx(2.0)
+    assert dq[0] == dq[-1] == 0 and abs(ddq[0]) < 1e-12 and abs(ddq[-1]) < 1e-12
+    h = t[1] - t[0]
+    np.testing.assert_allclose(np.gradient(q, h), dq, atol=1e-6)
+    np.testing.assert_allclose(np.gradient(dq, h), ddq, atol=2e-3)
+    assert np.max(np.abs(np.diff(ddq))) < 1e-2  # no jump anywhere
+    assert np.max(ddq) == pytest.approx(5.7735 * 2.0 / 2.0**2, rel=1e-4)
+
+
+def test_translation_gives_the_acceleration_and_nothing_else():
+    path = Path((Translation([0.0, 0.0, 1.5], 1.0, PaperLaw()),))
+    k = path.sample(0.01)
+    assert np.all(k.omega_G == 0) and np.all(k.alpha_G == 0)
+    np.testing.assert_allclose(k.g_G, np.tile([0, -9.81, 0], (len(k), 1)))
+    acc = 2 * 1.5 / ((1 / 3) * (1 + 2 / 3 - 1 / 3))  # Eq. 1
+    assert np.max(k.a_G[:, 2]) == pytest.approx(acc)
+    assert np.min(k.a_G[:, 2]) == pytest.approx(-acc)
+    np.testing.assert_allclose(k.a_G[:, :2], 0)
+
+
+def test_turn_about_a_vertical_axis_has_the_centripetal_acceleration():
+    # G at the origin, the axis 2 m away along -x: a yaw that keeps gravity fixed in Σ_G.
+    path = Path((Rotation([0, 1, 0], [-2.0, 0, 0], np.pi, 1.5, QuinticLaw()),))
+    k = path.sample(0.005)
+    w = k.omega_G[:, 1]
+    np.testing.assert_allclose(k.omega_G[:, [0, 2]], 0, atol=1e-12)
+    np.testing.assert_allclose(k.g_G, np.tile([0, -9.81, 0], (len(k), 1)), atol=1e-12)
+    # In Σ_G the axis stays at -2 m along x: centripetal -w^2 r along x, tangential along z.
+    np.testing.assert_allclose(k.a_G[:, 0], -(w**2) * 2.0, atol=1e-9)
+    np.testing.assert_allclose(k.a_G[:, 2], -k.alpha_G[:, 1] * 2.0, atol=1e-9)  # alpha y x 2 x
+
+
+def warehouse(law: str = "piecewise-constant") -> Path:
+    spec = load_scenario("paper-prism-location1").motion
+    if law != "piecewise-constant":
+        spec = spec.model_copy(update={"segments": [s.model_copy(update={"law": law}) for s in spec.segments]})
+    return path_from_spec(spec)
+
+
+def test_paper_warehouse_poses():
+    path = warehouse()
+    assert path.total_s == pytest.approx(3.0)
+    np.testing.assert_allclose(path.start_times_s, [0.0, 0.6, 2.1])
+    assert path.segment_names() == ["A->B", "B->C", "C->D"]
+    p, R = path.pose_at([0.0, 0.6, 2.1, 3.0])
+    np.testing.assert_allclose(p, [[0, 0, 0], [-1, 0, 0], [-5, 0, 0], [-4, -1, 0]], atol=1e-12)
+    np.testing.assert_allclose(R[0], np.eye(3))
+    # D: turned half a turn about y, then a quarter turn about z.
+    Rd = np.array([[0.0, -1, 0], [1, 0, 0], [0, 0, 1]]) @ np.diag([-1.0, 1, -1])
+    np.testing.assert_allclose(R[3], Rd, atol=1e-12)
+    k = path.sample(0.005)
+    assert np.rad2deg(k.theta_rad[-1]) == pytest.approx(270.0)
+
+
+def test_segment_index_takes_one_sided_limits():
+    path = warehouse()
+    idx = path.segment_index([0.3, 0.6, 0.6, 2.1, 2.9], [0, -1, 1, 1, 0])
+    assert idx.tolist() == [0, 0, 1, 2, 2]
+
+
+def test_path_kinematics_match_finite_differences_of_the_pose():
+    path = warehouse("quintic")
+    h = 1e-4
+    t = np.linspace(0.05, 2.95, 40)
+    k = path.kinematics_at(t, np.zeros(len(t), int))
+    p0, R0 = path.pose_at(t)
+    pp, Rp = path.pose_at(t + h)
+    pm, Rm = path.pose_at(t - h)
+    a_world = (pp - 2 * p0 + pm) / h**2
+    np.testing.assert_allclose(np.einsum("sij,sj->si", R0, k.a_G), a_world, atol=1e-5)
+    dR = (Rp - Rm) / (2 * h)
+    W = np.einsum("sji,sjk->sik", R0, dR)  # R^T dR/dt = [omega_G]x
+    omega = np.stack([W[:, 2, 1], W[:, 0, 2], W[:, 1, 0]], axis=1)
+    np.testing.assert_allclose(omega, k.omega_G, atol=1e-6)
+
+
+def test_time_scale_stretches_the_moves_not_the_holds():
+    path = Path((Hold(0.1), Rotation([0, 0, 1], [0, 0.4, 0], np.pi / 2, 1.0), Hold(0.2)))
+    slow = path.scaled(2.0)
+    assert slow.total_s == pytest.approx(0.1 + 2.0 + 0.2)
+    data = as_path_scenario("paper-box-mu0.6")
+    k = build_kinematics(parse_scenario(data), time_scale=2.0)
+    assert k.t_s[-1] == pytest.approx(0.1 + 2.0 + 0.1)
+    with pytest.raises(ValueError, match="time_scale"):
+        path.scaled(0.0)
+
+
+def test_csv_trajectory_gives_the_analytic_mvf(tmp_path):
+    # The warehouse path with the smooth law, sampled at 5 ms as a planner would export it.
+    data, _ = read_scenario_toml("paper-prism-location1")
+    segments = [dict(s, law="quintic") for s in read_path_segments()]
+    data["motion"] = {"type": "path", "segments": segments}
+    analytic = parse_scenario(data)
+    path = path_from_spec(analytic.motion)
+    t = np.arange(0, 601) * 0.005
+    p, R = path.pose_at(t)
+    csv_file = write_trajectory_csv(tmp_path / "warehouse.csv", t, p, R)
+    data_csv = dict(data, motion={"type": "trajectory", "file": str(csv_file)})
+    sampled = parse_scenario(data_csv)
+    a = solve_scenario(analytic)
+    b = solve_scenario(sampled)
+    assert b.feasible and a.feasible
+    assert b.peak_mvf_N == pytest.approx(a.peak_mvf_N, rel=5e-3)
+    # Step by step too, away from the spline's free ends.
+    tb = b.kinematics.t_s
+    ia = np.searchsorted(a.kinematics.t_s, tb - 1e-12)  # the same times (the quintic law has no jumps)
+    np.testing.assert_allclose(a.kinematics.t_s[ia], tb, atol=1e-9)
+    inner = (tb > 0.05) & (tb < 2.95)
+    np.testing.assert_allclose(b.solution.mvf_N[inner], a.solution.mvf_N[ia[inner]], rtol=5e-3, atol=0.05)
+
+
+def read_path_segments() -> list[dict]:
+    from polypus.paths import read_path_toml
+
+    return read_path_toml("paper-warehouse")[0]["segments"]
+
+
+def test_sampled_trajectory_round_trip(tmp_path):
+    path = warehouse("quintic")
+    t = np.linspace(0, 3, 301)
+    p, R = path.pose_at(t)
+    write_trajectory_csv(tmp_path / "x.csv", t + 10.0, p, R)
+    t2, p2, q2 = read_trajectory_csv(tmp_path / "x.csv")
+    np.testing.assert_allclose(t2, t + 10.0)
+    np.testing.assert_allclose(p2, p)
+    traj = SampledTrajectory(t2, p2, q2)
+    assert traj.total_s == pytest.approx(3.0)
+    k = traj.kinematics_at(t[5:-5])
+    np.testing.assert_allclose(k.R_world_object, R[5:-5], atol=1e-9)
+
+
+@pytest.mark.parametrize("text, message", [
+    ("t_s,x_m\n0,1\n", "missing column"),
+    ("t_s,x_m,y_m,z_m,qw,qx,qy,qz\n" + "0,0,0,0,1,0,0,0\n" * 6, "strictly increasing"),
+    ("t_s,x_m,y_m,z_m,qw,qx,qy,qz\n0,0,0,0,1,0,0,0\n", "at least 6"),
+    ("t_s,x_m,y_m,z_m,qw,qx,qy,qz\n" + "".join(f"{k},0,0,0,0,0,0,0\n" for k in range(6)), "zero quaternion"),
+    ("t_s,x_m,y_m,z_m,qw,qx,qy,qz\n" + "".join(f"{k},a,0,0,1,0,0,0\n" for k in range(6)), "bad number"),
+])
+def test_bad_csv_is_reported(tmp_path, text, message):
+    f = tmp_path / "bad.csv"
+    f.write_text(text)
+    with pytest.raises(ValueError, match=message):
+        read_trajectory_csv(f)
+
+
+def test_scenario_errors_name_the_field(tmp_path):
+    data = as_path_scenario("paper-box-mu0.6")
+    data["motion"]["segments"][1]["durration_s"] = 1.0
+    with pytest.raises(ScenarioError, match=r"motion\.segments\.1\.durration_s: unknown key"):
+        parse_scenario(data)
+    data = as_path_scenario("paper-box-mu0.6")
+    data["motion"] = {"type": "path", "source": "no-such-path"}
+    with pytest.raises(ScenarioError, match="unknown path 'no-such-path'"):
+        parse_scenario(data)
+    data["motion"] = {"type": "path"}
+    with pytest.raises(ScenarioError, match="a path needs segments"):
+        parse_scenario(data)
+    data["motion"] = {"type": "path", "segments": [{"type": "translation", "vector_mm": [0, 0, 1],
+                                                    "duration_s": 1.0, "law": "cubic"}]}
+    with pytest.raises(ScenarioError, match=r"motion\.segments\.0\.law"):
+        parse_scenario(data)
+    data["motion"] = {"type": "trajectory", "file": str(tmp_path / "missing.csv")}
+    with pytest.raises(ScenarioError, match="cannot read"):
+        parse_scenario(data)
+
+
+def test_files_are_read_relative_to_the_scenario(tmp_path):
+    """A path file and a CSV named in a scenario file are looked up beside it."""
+    import shutil
+    from importlib import resources
+
+    folder = tmp_path / "job"
+    folder.mkdir()
+    shutil.copy(str(resources.files("polypus") / "scenarios" / "paths" / "paper-warehouse.toml"),
+                folder / "my-path.toml")
+    text = (resources.files("polypus") / "scenarios" / "paper-prism-location1.toml").read_text()
+    (folder / "s.toml").write_text(text.replace('source = "paper-warehouse"', 'source = "my-path.toml"'))
+    spec = load_scenario(folder / "s.toml")
+    assert spec.motion.total_s == pytest.approx(3.0) and len(spec.motion.segments) == 3
+    path = path_from_spec(spec.motion)
+    t = np.linspace(0, 3, 61)
+    p, R = path.pose_at(t)
+    write_trajectory_csv(folder / "traj.csv", t, p, R)
+    (folder / "c.toml").write_text(text.replace('type = "path"\nsource = "paper-warehouse"',
+                                                'type = "trajectory"\nfile = "traj.csv"'))
+    spec = load_scenario(folder / "c.toml")
+    assert spec.motion.total_s == pytest.approx(3.0)
+
+
+def test_a_path_must_have_valid_segments():
+    with pytest.raises(ValueError, match="duration_s"):
+        Translation([1, 0, 0], 0.0)
+    with pytest.raises(ValueError, match="axis"):
+        Rotation([0, 0, 0], [0, 0, 0], 1.0, 1.0)
+    with pytest.raises(ValueError, match="at least one segment"):
+        Path(())
+    with pytest.raises(ValueError, match="switching"):
+        PaperLaw(0.7, 0.5)

@@ -1,0 +1,173 @@
+"""Grasp-location search."""
+
+import json
+
+import numpy as np
+import pytest
+from typer.testing import CliRunner
+
+from polypus.bodies import box
+from polypus.cli import app
+from polypus.scenario import load_scenario, parse_scenario, read_scenario_toml
+from polypus.search import (
+    collinear,
+    distinct,
+    resolve_faces,
+    search_benchmark,
+    search_grasps,
+    solve_many,
+    surface_of,
+)
+
+runner = CliRunner()
+
+
+@pytest.fixture(scope="module")
+def prism():
+    return load_scenario("paper-prism-location1")
+
+
+@pytest.fixture(scope="module")
+def result(prism):
+    return search_grasps(prism, 40, seed=3)
+
+
+def test_box_surface_has_six_faces():
+    s = surface_of(box((0.6, 0.4, 0.2), 1.0))
+    assert len(s.faces) == 6
+    assert sum(f.area_m2 for f in s.faces) == pytest.approx(2 * (0.24 + 0.12 + 0.08))
+    assert [f.area_m2 for f in s.faces] == sorted((f.area_m2 for f in s.faces), reverse=True)
+    assert resolve_faces(["+y"], s) == {f.index for f in s.faces if f.normal[1] > 0.99}
+    assert resolve_faces(["0", "-z"], s) == {0} | {f.index for f in s.faces if f.normal[2] < -0.99}
+    with pytest.raises(ValueError, match="face number"):
+        resolve_faces(["top"], s)
+    with pytest.raises(ValueError, match="faces 0..5"):
+        resolve_faces(["6"], s)
+
+
+def test_ranking_is_sorted_and_the_top_is_exact(result):
+    c = result.candidates
+    feasible = [x for x in c if x.feasible]
+    assert feasible and c[:len(feasible)] == feasible  # feasible first
+    peaks = [x.peak_mvf_N for x in feasible]
+    assert peaks == sorted(peaks)
+    assert all(x.resolution == "full" for x in feasible[:10])
+    assert all(x.resolution == "full" for x in distinct(feasible, 10))
+    assert any(x.placement.kind == "scenario" for x in c)
+    assert {x.placement.kind for x in c} >= {"face", "edge", "scenario"}
+
+
+def test_screened_peaks_are_lower_bounds(prism, result):
+    # A screened candidate re-solved on every step never gets a lower peak.
+    from polypus.pipeline import solve_scenario
+
+    screened = [x for x in result.candidates if x.resolution == "screen"][:3]
+    for x in screened:
+        g = prism.grasp.model_copy(update={"point_mm": tuple(x.placement.point_G * 1e3),
+                                           "finger_axis": tuple(x.placement.finger_axis_G)})
+        full = solve_scenario(prism.model_copy(update={"grasp": g}))
+        assert full.peak_mvf_N >= x.peak_mvf_N - 1e-6
+
+
+def test_scenario_grasp_is_reproduced(prism, result):
+    from polypus.pipeline import solve_scenario
+
+    own = next(x for x in result.candidates if x.placement.kind == "scenario")
+    if own.resolution == "full":
+        assert own.peak_mvf_N == pytest.approx(solve_scenario(prism).peak_mvf_N, rel=1e-5)
+
+
+def test_same_seed_same_ranking(prism):
+    a = search_grasps(prism, 12, seed=5, refine=False)
+    b = search_grasps(prism, 12, seed=5, refine=False)
+    assert [x.placement.as_dict() for x in a.candidates] == [x.placement.as_dict() for x in b.candidates]
+
+
+def test_forbidden_faces_and_min_cups_are_respected(prism):
+    r = search_grasps(prism, 40, forbid_faces=["-x", "+y"], min_cups=11, seed=1)
+    forbidden = resolve_faces(["-x", "+y"], r.surface)
+    for c in r.feasible:
+        assert c.active_cups >= 11
+        assert c.placement.face not in forbidden
+        assert not set(r.surface.face_at(c.grasp.active_p_G).tolist()) & forbidden
+    reasons = " ".join(c.reason for c in r.candidates if not c.feasible)
+    assert "forbidden face" in reasons or "active cups" in reasons
+
+
+def test_two_straight_fingers_cannot_hold_along_the_3d_path():
+    data, _ = read_scenario_toml("paper-prism-location1")
+    data["gripper"]["fingers"] = 2
+    r = search_grasps(parse_scenario(data), 6, seed=0, refine=False)
+    own = next(x for x in r.candidates if x.placement.kind == "scenario")
+    assert not own.feasible
+    # The pull-out (A->B) loads the cup line without a torque about it; the turn does not.
+    assert "lie on one line" in own.reason and "t = 0.600 s (B->C)" in own.reason
+
+
+def test_collinear():
+    assert collinear(np.array([[0, 0, 0], [1, 1, 1], [2, 2, 2.0]]))
+    assert not collinear(np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0.0]]))
+
+
+def test_batched_and_reference_solvers_agree(prism, result):
+    pytest.importorskip("polypus.fastmvf")
+    from polypus.pipeline import build_body, build_kinematics, wrench_along
+
+    body = build_body(prism)
+    w = wrench_along(body, build_kinematics(prism, dt_s=0.05))
+    grasps = [c.grasp for c in result.feasible[:4]]
+    p, n = [g.active_p_G for g in grasps], [g.active_n_G for g in grasps]
+    fast = solve_many(p, n, prism.mu, w, "fast")
+    ref = solve_many(p, n, prism.mu, w, "reference")
+    for a, b in zip(fast, ref):
+        np.testing.assert_allclose(a.mvf_N, b.mvf_N, rtol=1e-5, atol=1e-5)
+
+
+def test_search_benchmark_reports_speed():
+    out = search_benchmark(n_candidates=8)
+    assert out["candidates"] == 8 and out["candidates_per_s"] > 0
+    assert out["seconds_per_1000"] == pytest.approx(1000 * out["seconds"] / 8)
+    assert out["steps"] > 600 and out["closure_s"] > 0
+
+
+def test_cli_search_json_and_files(tmp_path):
+    res = runner.invoke(app, ["search", "paper-prism-location1", "--candidates", "15", "--json",
+                              "--forbid-face", "+x", "--min-cups", "10", "--out", str(tmp_path)])
+    assert res.exit_code == 0, res.output
+    data = json.loads(res.stdout)
+    cands = data["candidates"]
+    assert [c["rank"] for c in cands] == list(range(1, len(cands) + 1))
+    first = cands[0]
+    assert first["feasible"] is True and isinstance(first["peak_mvf_N"], float)
+    assert set(first["placement"]) >= {"face", "point_mm", "finger_axis", "kind"}
+    peaks = [c["peak_mvf_N"] for c in cands if c["feasible"]]
+    assert peaks == sorted(peaks)
+    assert all(c["peak_mvf_N"] is None for c in cands if not c["feasible"])
+    for suffix in ("csv", "parquet", "png"):
+        assert (tmp_path / f"paper-prism-location1-search.{suffix}").stat().st_size > 0
+    import pandas as pd
+
+    table = pd.read_parquet(tmp_path / "paper-prism-location1-search.parquet")
+    assert len(table) == len(cands)
+
+
+def test_cli_search_text_and_errors():
+    res = runner.invoke(app, ["search", "paper-prism-location1", "--candidates", "6"])
+    assert res.exit_code == 0, res.output
+    assert "peak MVF" in res.output and "B->C" in res.output or "A->B" in res.output
+    res = runner.invoke(app, ["search", "paper-prism-location1", "--forbid-face", "north"])
+    assert res.exit_code == 2 and "face number" in res.output
+    res = runner.invoke(app, ["search", "paper-prism-location1", "--min-cups", "13"])
+    assert res.exit_code == 2 and "exceeds" in res.output
+
+
+def test_cli_search_exits_3_when_nothing_holds(tmp_path):
+    # One cup cannot resist any torque: no placement holds along the 3D path.
+    from importlib import resources
+
+    text = tmp_path / "s.toml"
+    t = (resources.files("polypus") / "scenarios" / "paper-prism-location1.toml").read_text()
+    text.write_text(t.replace("fingers = 4 ", "fingers = 1 ").replace("phalanxes = 3 ", "phalanxes = 1 "))
+    res = runner.invoke(app, ["search", str(text), "--candidates", "5"])
+    assert res.exit_code == 3, res.output
+    assert "no placement holds" in res.output
