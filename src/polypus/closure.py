@@ -180,14 +180,16 @@ def _stop_angle(T_G_hinge, cup, body, settings: ClosureSettings) -> float:
     if k == 0:
         return 0.0
     lo, hi = betas[k - 1], betas[k]
-    for _ in range(40):  # bisection to ~1e-14 rad
-        mid = 0.5 * (lo + hi)
-        _, nu, d, _, n, sd = _cup_states(T_G_hinge, np.array([mid]), cup, body)
-        if _stopped(nu, d, n, sd)[0]:
-            hi = mid
-        else:
-            lo = mid
-    return hi
+    # Refine on sub-grids (one batched surface query each) rather than by bisection: each
+    # pass shrinks the bracket 64-fold, so 5 passes reach ~1e-11 rad in 5 queries, not 40.
+    for _ in range(5):
+        sub = np.linspace(lo, hi, 65)
+        _, nu, d, _, n, sd = _cup_states(T_G_hinge, sub, cup, body)
+        first = int(np.argmax(_stopped(nu, d, n, sd)))  # sub[-1] = hi has stopped already
+        if first == 0:
+            return float(sub[0])
+        lo, hi = sub[first - 1], sub[first]
+    return float(hi)
 
 
 def close_fingers(
