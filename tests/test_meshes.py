@@ -181,8 +181,8 @@ def test_mesh_scenario_solves_like_the_analytic_prism():
 def test_mesh_scenario_errors():
     with pytest.raises(ScenarioError, match="exactly one of mass_kg and density_kg_m3"):
         parse_scenario(mesh_scenario(file="l-prism"))
-    with pytest.raises(ScenarioError, match=r"body\.scale"):
-        parse_scenario(mesh_scenario(file="l-prism", mass_kg=1.0, scale=0))
+    with pytest.raises(ScenarioError, match=r"body\.mesh_unit_mm"):
+        parse_scenario(mesh_scenario(file="l-prism", mass_kg=1.0, mesh_unit_mm=0))
     with pytest.raises(ScenarioError, match="no such mesh file"):
         solve_scenario(parse_scenario(mesh_scenario(file="nothing-here", mass_kg=1.0)))
 
@@ -196,7 +196,7 @@ def test_mesh_file_is_read_relative_to_the_scenario(tmp_path):
     text = (ROOT / "src" / "polypus" / "scenarios" / "paper-prism-location1.toml").read_text()
     start = text.index("[body]")
     end = text.index("[grasp]")
-    body = '[body]\ntype = "mesh"\nfile = "carton.stl"\nscale = 0.001\nmass_kg = 2.0\n\n'
+    body = '[body]\ntype = "mesh"\nfile = "carton.stl"\nmesh_unit_mm = 1\nmass_kg = 2.0\n\n'
     grasp = '[grasp]\npoint_mm = [0, 100, 0]\nfinger_axis = [1, 0, 0]\n\n'
     rest = text[text.index("[motion]"):]
     (folder / "s.toml").write_text(text[:start] + body + grasp + rest)

@@ -228,11 +228,21 @@ def cold_start() -> dict:
         setup, solve = map(float, out.stdout.split())
         return {"process_s": total, "import_and_problem_s": setup, "first_solve_s": solve}
 
+    def run_cli(env):
+        cmd = [sys.executable, "-m", "polypus.cli", "solve", "paper-box-mu0.6", "--solver", "fast", "--json"]
+        t0 = time.perf_counter()
+        subprocess.run(cmd, env=env, capture_output=True, text=True, check=True)
+        return time.perf_counter() - t0
+
     with tempfile.TemporaryDirectory() as tmp:
         env = dict(os.environ, NUMBA_CACHE_DIR=tmp)
         no_cache = run(env)  # empty cache directory: compiles everything
         cached = run(env)  # the cache written by the previous run
-    return {"no_cache": no_cache, "cached": cached}
+        cli_cached = run_cli(env)
+    with tempfile.TemporaryDirectory() as tmp:
+        cli_no_cache = run_cli(dict(os.environ, NUMBA_CACHE_DIR=tmp))
+    return {"no_cache": no_cache, "cached": cached,
+            "cli_solve_s": {"no_cache": cli_no_cache, "cached": cli_cached}}
 
 
 # ----------------------------------------------------------------------------
@@ -326,30 +336,10 @@ def format_table(result: dict) -> str:
         c = cs[k]
         lines.append(f"  {k:9s}: process {c['process_s']:.2f} s (import + problem {c['import_and_problem_s']:.2f} s, "
                      f"first solve incl. compile/load {c['first_solve_s']:.2f} s)")
+    cli = cs["cli_solve_s"]
+    lines.append(f"  `polypus solve paper-box-mu0.6 --solver fast --json`, whole process: "
+                 f"{cli['cached']:.2f} s with numba's cache, {cli['no_cache']:.2f} s without")
     return "\n".join(lines)
-
-
-def plot_scaling(result: dict, path: str) -> None:
-    """Write the scaling series (time per step vs steps and vs K) to ``path``."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, (a1, a2, a3) = plt.subplots(1, 3, figsize=(12, 3.6))
-    st = result["scaling_steps"]
-    a1.semilogx([r["steps"] for r in st], [r["us_per_step"] for r in st], "o-")
-    a1.set(xlabel="steps", ylabel="us per step (1 core)", title="time per step vs steps", ylim=(0, None))
-    a2.loglog([r["steps"] for r in st], [r["peak_MiB"] for r in st], "o-")
-    a2.set(xlabel="steps", ylabel="peak memory [MiB]", title="memory vs steps")
-    ck = result["scaling_cups"]
-    a3.plot([r["cups"] for r in ck], [r["us_per_step"] for r in ck], "o-")
-    a3.set(xlabel="cups K", ylabel="us per step (1 core)", title="time per step vs K", ylim=(0, None))
-    for a in (a1, a2, a3):
-        a.grid(True, which="both", alpha=0.3)
-    fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -362,7 +352,9 @@ def main(argv: list[str] | None = None) -> int:
     args = ap.parse_args(argv)
     result = run_benchmark(quick=args.quick, full=args.full)
     if args.plot:
-        plot_scaling(result, args.plot)
+        from .plotting import plot_solver_scaling
+
+        plot_solver_scaling(result, args.plot)
     print(json.dumps(result, indent=1) if args.json else format_table(result))
     return 0
 

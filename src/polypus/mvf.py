@@ -29,8 +29,9 @@ import numpy as np
 #: zero normal force or at its friction limit.
 BINDING_RTOL = 1e-5
 
-#: Solver used when none is named (by the pipeline and the command line).
-DEFAULT_SOLVER = "reference"
+#: Solver used when none is named (by the pipeline and the command line): the fast
+#: batched solver, which agrees with the reference to 1e-6 (tests/test_fastmvf.py).
+DEFAULT_SOLVER = "fast"
 
 
 class InfeasibleGraspError(ValueError):

@@ -48,7 +48,7 @@ def build_body(scenario: Scenario) -> bodies.Body:
         from .meshes import load_mesh_body
 
         try:
-            return load_mesh_body(b.file, mass_kg=b.mass_kg, density_kg_m3=b.density_kg_m3, scale=b.scale)
+            return load_mesh_body(b.file, mass_kg=b.mass_kg, density_kg_m3=b.density_kg_m3, scale=b.mesh_unit_mm * MM)
         except ValueError as exc:
             raise ScenarioError(f"{scenario.name}: body.file: {exc}") from None
     raise ScenarioError(f"body.type: unknown body type {b.type!r}")

@@ -236,3 +236,32 @@ def plot_grasp_candidates(
         fig.savefig(tmp, dpi=120, format="png")
     plt.close(fig)
     return path
+
+
+def plot_solver_scaling(result: dict, path: str | Path) -> Path:
+    """Scaling of the fast solver: time per step vs steps and vs K, memory vs steps.
+
+    Parameters
+    ----------
+    result : dict
+        What :func:`polypus.bench.run_benchmark` returns.
+    path : path
+        PNG file to write (atomically).
+    """
+    fig, (a1, a2, a3) = plt.subplots(1, 3, figsize=(12, 3.6))
+    st = result["scaling_steps"]
+    a1.semilogx([r["steps"] for r in st], [r["us_per_step"] for r in st], "o-")
+    a1.set(xlabel="steps", ylabel="us per step (1 core)", title="time per step vs steps", ylim=(0, None))
+    a2.loglog([r["steps"] for r in st], [r["peak_MiB"] for r in st], "o-")
+    a2.set(xlabel="steps", ylabel="peak memory [MiB]", title="memory vs steps")
+    ck = result["scaling_cups"]
+    a3.plot([r["cups"] for r in ck], [r["us_per_step"] for r in ck], "o-")
+    a3.set(xlabel="cups K", ylabel="us per step (1 core)", title="time per step vs K", ylim=(0, None))
+    for a in (a1, a2, a3):
+        a.grid(True, which="both", alpha=0.3)
+    fig.tight_layout()
+    path = Path(path)
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, dpi=120, format="png")
+    plt.close(fig)
+    return path

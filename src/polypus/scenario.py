@@ -75,7 +75,7 @@ class MeshSpec(_Strict):
     file: str = Field(min_length=1, description="built-in mesh name (see polypus.meshes) or mesh file")
     mass_kg: PositiveFloat | None = None
     density_kg_m3: PositiveFloat | None = None
-    scale: PositiveFloat = Field(1.0, description="metres per mesh unit (0.001 for a mesh in mm)")
+    mesh_unit_mm: PositiveFloat = Field(1000.0, description="length of one mesh unit [mm]: 1 for a mesh in mm, 1000 in m")
 
     @model_validator(mode="after")
     def _mass_or_density(self) -> "MeshSpec":

@@ -562,6 +562,7 @@ def sweep_benchmark(
     max_cases: int | None = None,
     batch_size: int | None = None,
     work_dir: str | Path | None = None,
+    solver: str | None = None,
 ) -> list[dict]:
     """Throughput of a sweep on one core and on all cores.
 
@@ -578,6 +579,8 @@ def sweep_benchmark(
         Worker process counts (default ``(1, os.cpu_count())``).
     max_cases : int, optional
         Run only the first cases (for a quick check).
+    solver : str, optional
+        Solver for every case instead of the sweep file's (e.g. ``"reference"`` for a comparison).
 
     Returns
     -------
@@ -591,8 +594,9 @@ def sweep_benchmark(
 
     path = Path(sweep) if str(sweep).endswith(".toml") else builtin_sweep_path(str(sweep))
     loaded = load_sweep(path)
-    if max_cases is not None:
-        loaded = Sweep(loaded.spec, loaded.source, loaded.base_source, loaded.cases[:max_cases], loaded.cups)
+    spec = loaded.spec if solver is None else loaded.spec.model_copy(update={"solver": solver})
+    cases = loaded.cases if max_cases is None else loaded.cases[:max_cases]
+    loaded = Sweep(spec, loaded.source, loaded.base_source, cases, loaded.cups)
     counts = list(workers) if workers is not None else sorted({1, os.cpu_count() or 1})
     solver = resolve_solver(loaded.spec.solver)
     out = []

@@ -15,13 +15,19 @@ from polypus.scenario import load_scenario
 RTOL = 5e-3
 
 
+@pytest.fixture(scope="module", params=["reference", "fast"])
+def solver(request):
+    """Every comparison runs with the reference solver and with the fast one."""
+    return request.param
+
+
 @pytest.fixture(scope="module")
-def solved():
+def solved(solver):
     cache = {}
 
     def get(name):
         if name not in cache:
-            cache[name] = solve_scenario(load_scenario(name))
+            cache[name] = solve_scenario(load_scenario(name), solver=solver)
         return cache[name]
 
     return get
@@ -71,10 +77,10 @@ def test_mu1_with_the_correct_moment_equation(solved):
     assert r.peak_mvf_N > closed_no_torque + 0.5
 
 
-def test_mu1_reversed_lever_arm_explains_the_papers_number(solved):
+def test_mu1_reversed_lever_arm_explains_the_papers_number(solved, solver):
     """Reading Eq. 10's lever arm as G - P gives the paper's 14.8 N to within 1 %."""
     scenario = load_scenario("paper-box-mu1.0")
-    value = reversed_lever_arm_peak(scenario, solved("paper-box-mu1.0"), "reference")
+    value = reversed_lever_arm_peak(scenario, solved("paper-box-mu1.0"), solver)
     assert value == pytest.approx(14.8, rel=1e-2)
 
 
