@@ -857,31 +857,7 @@ def _gram_chol(Mt, p, m, L, dinv):
             for j in range(p):
                 t += Mt[j, a] * Mt[j, c]
             L[a, c] = t
-    dmax = 0.0
-    for a in range(m):
-        dmax = max(dmax, L[a, a])
-    if not (dmax > 0.0):
-        for a in range(m):
-            dinv[a] = 0.0
-        return
-    thr = WARM_PIVOT_RTOL * dmax
-    for j in range(m):
-        d = L[j, j]
-        for k in range(j):
-            d -= L[j, k] * L[j, k]
-        if d <= thr:
-            dinv[j] = 0.0
-            for i in range(j, m):
-                L[i, j] = 0.0
-            continue
-        lj = math.sqrt(d)
-        L[j, j] = lj
-        dinv[j] = 1.0 / lj
-        for i in range(j + 1, m):
-            t = L[i, j]
-            for k in range(j):
-                t -= L[i, k] * L[j, k]
-            L[i, j] = t * dinv[j]
+    _chol_sd(L, m, dinv)
 
 
 @nb.njit(**_JIT)

@@ -28,6 +28,17 @@ def _mark_cups(ax, cup_lines_N: dict[str, float]) -> None:
                     fontsize=7, color="0.4")
 
 
+def _finish_mvf_axes(ax, title: str, cup_lines_N: dict[str, float], legend_size: int) -> None:
+    """Axis label, zero baseline, grid, legend, title and the catalogue cups' capacities."""
+    _mark_cups(ax, cup_lines_N)
+    ax.set_ylabel("minimum vacuum force per cup [N]")
+    ax.set_ylim(bottom=0)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=legend_size)
+    if title:
+        ax.set_title(title, fontsize=10)
+
+
 def plot_mvf(
     results: Sequence[ScenarioResult],
     labels: Sequence[str],
@@ -64,13 +75,7 @@ def plot_mvf(
         ax.plot(abscissa, mvf, lw=1.4, label=label)
         if x == "time":
             ax_theta.plot(result.kinematics.t_s, _theta_deg(result), lw=1.2)
-    _mark_cups(ax, CUP_LINES_N if cup_lines_N is None else cup_lines_N)
-    ax.set_ylabel("minimum vacuum force per cup [N]")
-    ax.set_ylim(bottom=0)
-    ax.grid(alpha=0.3)
-    ax.legend(fontsize=8)
-    if title:
-        ax.set_title(title, fontsize=10)
+    _finish_mvf_axes(ax, title, CUP_LINES_N if cup_lines_N is None else cup_lines_N, legend_size=8)
     if x == "time":
         ax_theta.set_ylabel("theta [deg]")
         ax_theta.set_xlabel("time [s]")
@@ -157,14 +162,8 @@ def mvf_curves_png(curves: Sequence[tuple[str, np.ndarray, np.ndarray]], title: 
     fig, ax = plt.subplots(figsize=(6.4, 4.0))
     for label, t, mvf in curves:
         ax.plot(t, mvf, lw=1.3, label=label)
-    _mark_cups(ax, CUP_LINES_N)
     ax.set_xlabel("time [s]")
-    ax.set_ylabel("minimum vacuum force per cup [N]")
-    ax.set_ylim(bottom=0)
-    ax.grid(alpha=0.3)
-    ax.legend(fontsize=7)
-    if title:
-        ax.set_title(title, fontsize=10)
+    _finish_mvf_axes(ax, title, CUP_LINES_N, legend_size=7)
     return _png_bytes(fig)
 
 
