@@ -151,7 +151,7 @@ def time_grid(total_s: float, dt_s: float, switching_times_s: np.ndarray) -> tup
     if not dt_s > 0:
         raise ValueError(f"dt_s must be > 0, got {dt_s}")
     if dt_s > total_s:
-        raise ValueError(f"dt_s must not exceed the motion's total time {total_s} s, got {dt_s}")
+        raise ValueError(f"dt_s must not exceed the motion's total time {total_s:g} s, got {dt_s:g}")
     n = int(np.floor(total_s / dt_s + 1e-9))
     regular = np.append(np.arange(n + 1) * dt_s, total_s)
     switches = np.unique(np.clip(switching_times_s, 0.0, total_s))

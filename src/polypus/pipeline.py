@@ -83,14 +83,14 @@ def build_kinematics(scenario: Scenario, dt_s: float | None = None, time_scale: 
         except ValueError as exc:
             raise ScenarioError(f"{scenario.name}: motion: {exc}") from None
         if not dt > 0 or dt > motion.total_s:
-            raise ScenarioError(f"dt_s must be in (0, {motion.total_s}] s (the motion's total time), got {dt}")
+            raise ScenarioError(f"dt_s must be in (0, {motion.total_s:g}] s (the motion's total time), got {dt:g}")
         return motion.sample(dt)
     law = PiecewiseConstantAcceleration(
         np.deg2rad(m.theta_start_deg), np.deg2rad(m.theta_end_deg), m.duration_s * time_scale,
         m.t1_fraction, m.t2_fraction, m.hold_before_s, m.hold_after_s,
     )
     if not dt > 0 or dt > law.total_s:
-        raise ScenarioError(f"dt_s must be in (0, {law.total_s}] s (the motion's total time), got {dt}")
+        raise ScenarioError(f"dt_s must be in (0, {law.total_s:g}] s (the motion's total time), got {dt:g}")
     t, side = time_grid(law.total_s, dt, law.switching_times_s)
     return rotation_about_pivot(law, t, side, np.asarray(m.axis), np.asarray(m.pivot_mm) * MM)
 

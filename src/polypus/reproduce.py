@@ -25,6 +25,8 @@ PAPER_FIGURES = [
      "Fig. 8: trapezoid, 1 s rotation with 0.1 s holds, friction mu"),
     ("fig10_spheres", ["paper-sphere-3L", "paper-sphere-4L", "paper-sphere-6L"], "time",
      "Fig. 10: spheres of radius 3L, 4L, 6L, four fingers"),
+    ("fig12_prism_locations", [f"paper-prism-location{k}" for k in range(1, 6)], "time",
+     "Fig. 12: irregular prism on the warehouse path, five grasp locations"),
 ]
 
 
@@ -103,6 +105,8 @@ def run_paper_scenarios(solver: str = DEFAULT_SOLVER) -> tuple[dict[str, Scenari
 def _legend_label(name: str) -> str:
     """'paper-box-T0.6' -> 'T = 0.6 s', 'paper-box-mu0.2' -> 'mu = 0.2', 'paper-sphere-3L' -> 'R = 3L'."""
     tag = name.rsplit("-", 1)[-1]
+    if tag.startswith("location"):
+        return f"location {tag.removeprefix('location')}"
     if tag.startswith("mu"):
         return f"mu = {tag[2:]}"
     if tag.startswith("T"):

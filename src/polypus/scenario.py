@@ -260,7 +260,7 @@ class Scenario(_Strict):
     def _dt_within_motion(self) -> "Scenario":
         if self.dt_s > self.motion.total_s:
             raise ValueError(
-                f"dt_s must be <= the motion's total time ({self.motion.total_s} s), got {self.dt_s}"
+                f"dt_s must be <= the motion's total time ({self.motion.total_s:g} s), got {self.dt_s:g}"
             )
         return self
 
