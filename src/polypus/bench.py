@@ -189,7 +189,8 @@ def scaling_steps(p, n, mu, wrench, sizes, repeat):
     for S in sizes:
         w = np.resize(wrench, (S, 6))
         solve_mvf_fast(p, n, mu, w[:10], threads=1)
-        t = _best_time(lambda: solve_mvf_fast(p, n, mu, w, threads=1), repeat if S <= 100_000 else 1)
+        # At least 3 runs even for the largest sizes: the first run pays the page faults of its arrays.
+        t = _best_time(lambda: solve_mvf_fast(p, n, mu, w, threads=1), repeat if S <= 100_000 else 3)
         tracemalloc.start()
         solve_mvf_fast(p, n, mu, w, threads=1)
         peak = tracemalloc.get_traced_memory()[1]
