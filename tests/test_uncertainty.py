@@ -144,3 +144,19 @@ def test_commands_reject_an_empty_range(tmp_path):
 def test_commands_reject_bad_vacuum_and_lose():
     assert "--vacuum-kpa must be a gauge vacuum" in _bad(["size", "paper-box-mu0.6", "--vacuum-kpa", "70"])
     assert "--lose must be 1 or 2" in _bad(["robust", "paper-box-mu0.6", "--lose", "3"])
+
+
+def test_com_offset_moves_the_points_of_a_path_like_the_pivot(inputs):
+    """The box's rotation written as a 3D path: the same CoM offset gives the same peak."""
+    data = copy.deepcopy(inputs.data)
+    data["motion"] = {"type": "path", "segments": [
+        {"type": "hold", "duration_s": 0.1},
+        {"type": "rotation", "axis": [0, 0, 1], "point_mm": [0, 400, 0], "angle_deg": 90, "duration_s": 1.0},
+        {"type": "hold", "duration_s": 0.1},
+    ]}
+    as_path = split_uncertain(data, "box-as-path")
+    offset = np.array([0.008, 0.003, 0.0])
+    expected = peak_mvf_at(inputs, 0.5, 5.0, offset, SOLVER, DT)
+    assert peak_mvf_at(as_path, 0.5, 5.0, offset, SOLVER, DT) == pytest.approx(expected, rel=1e-6)
+    # the offset does change the peak, so the agreement above is not trivial
+    assert peak_mvf_at(as_path, 0.5, 5.0, np.zeros(3), SOLVER, DT) != pytest.approx(expected, rel=1e-3)

@@ -296,12 +296,15 @@ def builtin_names() -> list[str]:
 
 
 def read_scenario_toml(name_or_path: str | Path) -> tuple[dict, str]:
-    """Raw TOML data of a built-in scenario name or a file path, and its source label."""
+    """Raw TOML data of a built-in scenario name or a file path, and its source label.
+
+    For a file, the mesh, path and trajectory files it names are made relative to its folder.
+    """
     path = Path(name_or_path)
     if path.suffix == ".toml" or path.exists():
         if not path.is_file():
             raise ScenarioError(f"{path}: no such scenario file")
-        text, source = _read_text(path), str(path)
+        text, source, folder = _read_text(path), str(path), path.parent
     else:
         name = str(name_or_path)
         if name not in builtin_names():
@@ -310,11 +313,13 @@ def read_scenario_toml(name_or_path: str | Path) -> tuple[dict, str]:
                 f"(see `polypus scenarios`)"
             )
         text = (resources.files("polypus") / "scenarios" / f"{name}.toml").read_text(encoding="utf-8")
-        source = name
+        source, folder = name, None
     try:
-        return tomllib.loads(text), source
+        data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise ScenarioError(f"{source}: not valid TOML: {exc}") from None
+    # Files a scenario names are relative to it, for every reader (solve, sweeps, worst case).
+    return (data if folder is None else _resolve_files(data, folder)), source
 
 
 def _read_text(path: Path) -> str:
@@ -327,8 +332,6 @@ def _read_text(path: Path) -> str:
 def load_scenario(name_or_path: str | Path) -> Scenario:
     """Load and validate a built-in scenario (by name) or a TOML file (by path)."""
     data, source = read_scenario_toml(name_or_path)
-    if Path(source).is_file():
-        data = _resolve_files(data, Path(source).parent)
     return parse_scenario(data, source)
 
 

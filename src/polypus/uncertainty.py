@@ -24,8 +24,9 @@ Model
   wrench, so it is linear in the mass: the worst case is ``mass = high`` (exact).
 * CoM offset ``delta`` (object frame, from the geometric centre of mass): the
   true centre of mass G' = G + delta. Relative to G' every cup point becomes
-  ``p_G - delta`` and the motion's pivot ``pivot_mm - delta`` (the geometry,
-  gripper and pivot stay where they are); the inertia about G' is taken as the
+  ``p_G - delta`` and every fixed world point of the motion (the pivot, the
+  points of a path's rotation axes) ``point - delta`` (the geometry, gripper
+  and robot motion stay where they are); the inertia about G' is taken as the
   homogeneous body's inertia about G (the parallel-axis term ``m |delta|^2``
   is neglected: 0.2 % of the box's I_zz for 10 mm). The peak is not convex
   in ``delta``, so the box's corners and a ``com_grid``-per-axis grid are
@@ -139,23 +140,46 @@ def split_uncertain(data: dict, source: str = "scenario") -> UncertainInputs:
     return inputs
 
 
-def _shift_pivots(motion, offset_mm: np.ndarray):
-    """Subtract ``offset_mm`` from every ``*pivot_mm`` point in a motion table (recursively)."""
+def _inline_path_segments(motion: dict) -> dict:
+    """A path motion with the segments of its named ``source`` written inline."""
+    if motion.get("type") != "path" or "segments" in motion or "source" not in motion:
+        return motion
+    from .paths import read_path_toml
+
+    try:
+        raw, _ = read_path_toml(str(motion["source"]))
+    except ValueError as exc:
+        raise ScenarioError(f"motion.source: {exc}") from None
+    return {**{k: v for k, v in motion.items() if k != "source"}, "segments": raw.get("segments", [])}
+
+
+def _shift_fixed_points(motion, offset_mm: np.ndarray):
+    """Subtract ``offset_mm`` from every fixed point of a motion table (recursively).
+
+    The world frame is the object frame at the start, with its origin at G: when G
+    moves by ``offset`` in the object, every world point (the pivot C, the points of
+    path rotation axes) moves by ``-offset`` relative to it. Vectors do not change.
+    """
     if isinstance(motion, dict):
-        return {k: (list(np.asarray(v, float) - offset_mm) if k.endswith("pivot_mm") else _shift_pivots(v, offset_mm))
+        return {k: (list(np.asarray(v, float) - offset_mm) if k.endswith(("pivot_mm", "point_mm"))
+                    else _shift_fixed_points(v, offset_mm))
                 for k, v in motion.items()}
     if isinstance(motion, list):
-        return [_shift_pivots(v, offset_mm) for v in motion]
+        return [_shift_fixed_points(v, offset_mm) for v in motion]
     return motion
 
 
 def concrete_scenario(inputs: UncertainInputs, mu: float, mass_kg: float, com_offset_m: np.ndarray) -> Scenario:
-    """The validated scenario at one point of the ranges (pivot shifted by the CoM offset)."""
+    """The validated scenario at one point of the ranges (fixed points shifted by the CoM offset)."""
     data = copy.deepcopy(inputs.data)
     data["mu"] = float(mu)
     data["body"]["mass_kg"] = float(mass_kg)
-    if "motion" in data:
-        data["motion"] = _shift_pivots(data["motion"], np.asarray(com_offset_m, float) / MM)
+    offset_mm = np.asarray(com_offset_m, float) / MM
+    if isinstance(data.get("motion"), dict) and np.any(offset_mm != 0):
+        if data["motion"].get("type") == "trajectory":
+            raise ScenarioError("uncertainty.com_offset_mm: not supported with motion.type = 'trajectory' "
+                                "(the sampled poses are those of the nominal centre of mass)")
+        data["motion"] = _shift_fixed_points(_inline_path_segments(data["motion"]), offset_mm)
     label = f"{inputs.source} (mu = {mu:g}, mass_kg = {mass_kg:g}, com_offset_mm = {np.round(np.asarray(com_offset_m) / MM, 6).tolist()})"
     return parse_scenario(data, label)
 
