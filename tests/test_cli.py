@@ -127,3 +127,17 @@ def test_console_script_runs_without_traceback():
     proc = subprocess.run([sys.executable, "-m", "polypus.cli", "solve", "nope"], capture_output=True, text=True)
     assert proc.returncode == 2
     assert "Traceback" not in proc.stderr and "unknown scenario" in proc.stderr
+
+
+def test_outputs_get_ordinary_file_permissions(tmp_path):
+    import os
+    import stat
+
+    from polypus.io import write_json
+
+    umask = os.umask(0o022)
+    try:
+        path = write_json({"a": 1}, tmp_path / "x.json")
+    finally:
+        os.umask(umask)
+    assert stat.S_IMODE(path.stat().st_mode) == 0o644
