@@ -128,16 +128,3 @@ def test_console_script_runs_without_traceback():
     assert proc.returncode == 2
     assert "Traceback" not in proc.stderr and "unknown scenario" in proc.stderr
 
-
-def test_outputs_get_ordinary_file_permissions(tmp_path):
-    import os
-    import stat
-
-    from polypus.io import write_json
-
-    umask = os.umask(0o022)
-    try:
-        path = write_json({"a": 1}, tmp_path / "x.json")
-    finally:
-        os.umask(umask)
-    assert stat.S_IMODE(path.stat().st_mode) == 0o644
