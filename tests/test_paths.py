@@ -266,3 +266,199 @@ def test_a_path_must_have_valid_segments():
         Path(())
     with pytest.raises(ValueError, match="switching"):
         PaperLaw(0.7, 0.5)
+
+
+# --- blended segments -----------------------------------------------------------------
+
+
+def rest_to_rest_reference(path: Path, t: np.ndarray, side: np.ndarray):
+    """The rest-to-rest chain as polypus computed it before blends: one segment moves at a time."""
+    from polypus.gripper import rotation_about
+    from polypus.paths import _amount
+
+    R = np.broadcast_to(np.eye(3), (len(t), 3, 3)).copy()
+    p, w_sum, al_sum, a_w = (np.zeros((len(t), 3)) for _ in range(4))
+    for seg, t0 in zip(path.segments, path.start_times_s):
+        if isinstance(seg, Hold):
+            continue
+        q, dq, ddq = seg.law.evaluate(_amount(seg), t0, seg.duration_s, t, side)
+        if isinstance(seg, Translation):
+            u = seg.vector_m / np.linalg.norm(seg.vector_m)
+            p, a_w = p + np.outer(q, u), a_w + np.outer(ddq, u)
+            continue
+        Rk = np.stack([rotation_about(seg.axis, th) for th in q])
+        R = Rk @ R
+        p = seg.point_m + np.einsum("sij,sj->si", Rk, p - seg.point_m)
+        r, w, al = p - seg.point_m, np.outer(dq, seg.axis), np.outer(ddq, seg.axis)
+        w_sum, al_sum = w_sum + w, al_sum + al
+        a_w = a_w + np.cross(al, r) + np.cross(w, np.cross(w, r))
+    to_G = lambda v: np.einsum("sji,sj->si", R, v)  # noqa: E731  (R^T v)
+    return R, to_G(w_sum), to_G(al_sum), to_G(a_w)
+
+
+def blended_warehouse(blends=(0.0, 0.2, 0.5), law: str | None = None) -> Path:
+    segments = [dict(s, blend_s=b) for s, b in zip(read_path_segments(), blends)]
+    if law:
+        segments = [dict(s, law=law) for s in segments]
+    return path_from_spec(parse_scenario_motion(segments))
+
+
+def parse_scenario_motion(segments: list[dict]):
+    data, _ = read_scenario_toml("paper-prism-location1")
+    data["motion"] = {"type": "path", "segments": segments}
+    return parse_scenario(data).motion
+
+
+@pytest.mark.parametrize("time_scale", [1.0, 1.7])
+def test_zero_blends_reproduce_the_rest_to_rest_warehouse(time_scale):
+    path = blended_warehouse((0.0, 0.0, 0.0)).scaled(time_scale)
+    k = path.sample(0.005)
+    R, omega, alpha, a_G = rest_to_rest_reference(path, k.t_s, k.side)
+    for ours, ref in ((k.R_world_object, R), (k.omega_G, omega), (k.alpha_G, alpha), (k.a_G, a_G)):
+        np.testing.assert_allclose(ours, ref, rtol=0, atol=1e-12)
+    built_in = build_kinematics(load_scenario("paper-prism-location1"), time_scale=time_scale)
+    np.testing.assert_array_equal(built_in.t_s, k.t_s)
+    np.testing.assert_allclose(built_in.a_G, a_G, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(built_in.alpha_G, alpha, rtol=0, atol=1e-12)
+
+
+def test_blended_warehouse_times_and_end_pose():
+    path = blended_warehouse()
+    np.testing.assert_allclose(path.start_times_s, [0.0, 0.4, 1.4])
+    np.testing.assert_allclose(path.end_times_s, [0.6, 1.9, 2.3])
+    assert path.total_s == pytest.approx(2.3)
+    assert parse_scenario_motion([dict(s, blend_s=b) for s, b in zip(read_path_segments(), (0, 0.2, 0.5))]
+                                 ).total_s == pytest.approx(2.3)
+    # The composition of the complete motions is the same, whatever the blends.
+    p, R = path.pose_at([path.total_s])
+    p0, R0 = warehouse().pose_at([3.0])
+    np.testing.assert_allclose(p, p0, atol=1e-12)
+    np.testing.assert_allclose(R, R0, atol=1e-12)
+    # time_scale stretches durations and blends alike.
+    slow = path.scaled(2.0)
+    np.testing.assert_allclose(slow.start_times_s, [0.0, 0.8, 2.8])
+    assert slow.total_s == pytest.approx(4.6)
+    # A left limit belongs to the earlier segment; in an overlap the later one is named.
+    t1, t2 = path.start_times_s[1:]
+    assert path.segment_index([0.3, t1, 0.5, t2, 1.5], [0, -1, 0, 1, 0]).tolist() == [0, 0, 1, 2, 2]
+
+
+def _omega_from_pose(path: Path, t: np.ndarray, h: float) -> np.ndarray:
+    """Angular velocity in Σ_G from central differences of R_world_object: [ω]x = R^T dR/dt."""
+    R0 = path.pose_at(t)[1]
+    dR = (path.pose_at(t + h)[1] - path.pose_at(t - h)[1]) / (2 * h)
+    W = np.einsum("sji,sjk->sik", R0, dR)
+    return np.stack([W[:, 2, 1], W[:, 0, 2], W[:, 1, 0]], axis=1)
+
+
+@pytest.mark.parametrize("law", ["piecewise-constant", "quintic"])
+def test_blended_kinematics_match_finite_differences_of_the_pose(law):
+    path = blended_warehouse(law=law)
+    h = 1e-4
+    t = np.linspace(0.01, path.total_s - 0.01, 400)
+    # Interior of the pieces: away from every switching time of every segment.
+    t = t[np.min(np.abs(t[:, None] - path.switching_times_s[None, :]), axis=1) > 4 * h]
+    overlap = ((t > 0.4) & (t < 0.6)) | ((t > 1.4) & (t < 1.9))
+    assert overlap.sum() > 50
+    k = path.kinematics_at(t, np.zeros(len(t), int))
+    p0, R0 = path.pose_at(t)
+    a_world = (path.pose_at(t + h)[0] - 2 * p0 + path.pose_at(t - h)[0]) / h**2
+    np.testing.assert_allclose(np.einsum("sij,sj->si", R0, k.a_G), a_world, atol=2e-5)
+    np.testing.assert_allclose(_omega_from_pose(path, t, h), k.omega_G, atol=1e-6)
+    # α_G = d(ω_G)/dt for a rigid body (the ω x ω term vanishes).
+    alpha = (_omega_from_pose(path, t + h, h) - _omega_from_pose(path, t - h, h)) / (2 * h)
+    np.testing.assert_allclose(alpha, k.alpha_G, atol=1e-4)
+    # The overlaps really combine the motions: both turns at once tilt ω off the world y axis.
+    assert np.max(np.abs(k.omega_G[overlap][:, [0, 2]])) > 0.1
+
+
+def test_blended_velocity_is_continuous_at_every_switch():
+    path = blended_warehouse()
+    ts = path.switching_times_s
+    left = path.state_at(ts, -np.ones(len(ts), int))
+    right = path.state_at(ts, np.ones(len(ts), int))
+    for name in ("R_world_object", "p_m", "v_m_s", "omega_rad_s"):
+        np.testing.assert_allclose(getattr(left, name), getattr(right, name), atol=1e-12, err_msg=name)
+    # The accelerations of the piecewise-constant law jump there, and both limits are on the grid.
+    assert np.max(np.abs(left.a_m_s2 - right.a_m_s2)) > 1.0
+    k = path.sample(0.005)
+    for t_switch in ts:
+        sides = k.side[np.isclose(k.t_s, t_switch, rtol=0, atol=1e-12)]
+        assert sorted(sides.tolist()) == [-1, 1]
+
+
+def test_overlapping_translations_add_up():
+    first, second = Translation([1.0, 0, 0], 1.0, QuinticLaw()), Translation([0.5, 0, 0], 0.8, PaperLaw(),
+                                                                              blend_s=0.5)
+    path = Path((first, second))
+    assert path.total_s == pytest.approx(1.3)
+    t = np.linspace(0, 1.3, 263)
+    side = np.zeros(len(t), int)
+    st = path.state_at(t, side)
+    q1, dq1, ddq1 = first.law.evaluate(1.0, 0.0, 1.0, t, side)
+    q2, dq2, ddq2 = second.law.evaluate(0.5, 0.5, 0.8, t, side)
+    np.testing.assert_allclose(st.p_m[:, 0], q1 + q2, atol=1e-15)
+    np.testing.assert_allclose(st.v_m_s[:, 0], dq1 + dq2, atol=1e-15)
+    np.testing.assert_allclose(st.a_m_s2[:, 0], ddq1 + ddq2, atol=1e-15)
+    np.testing.assert_allclose(st.p_m[:, 1:], 0)
+    assert st.p_m[-1, 0] == pytest.approx(1.5)
+    assert np.min(st.v_m_s[(t > 0.05) & (t < 1.25), 0]) > 0  # no stop between the two
+
+
+def test_blended_warehouse_solves_and_changes_the_peak():
+    data, _ = read_scenario_toml("paper-prism-location1")
+    rest = solve_scenario(parse_scenario(data), solver="fast")
+    data["motion"] = {"type": "path", "source": "paper-warehouse-blended"}
+    blended = solve_scenario(parse_scenario(data), solver="fast")
+    assert rest.feasible and blended.feasible
+    assert blended.kinematics.t_s[-1] == pytest.approx(2.3)
+    assert abs(blended.peak_mvf_N - rest.peak_mvf_N) > 0.01 * rest.peak_mvf_N
+    # With 0.2 s blends only the overlaps miss the peak (the start of B->C's deceleration, when
+    # nothing else moves): the same state, 0.2 s earlier, and the same peak.
+    data["motion"] = {"type": "path", "segments": [dict(s, blend_s=b) for s, b in
+                                                   zip(read_path_segments(), (0.0, 0.2, 0.2))]}
+    short = solve_scenario(parse_scenario(data), solver="fast")
+    assert short.peak_mvf_N == pytest.approx(rest.peak_mvf_N, rel=1e-9)
+    assert short.summary()["peak_time_s"] == pytest.approx(rest.summary()["peak_time_s"] - 0.2)
+
+
+@pytest.mark.parametrize("index, blend, message", [
+    (1, -0.1, r"motion\.segments\.1\.blend_s: must be in \[0, 0\.6\] s .* \(got -0\.1\)"),
+    (1, 0.7, r"motion\.segments\.1\.blend_s: must be in \[0, 0\.6\] s .* \(got 0\.7\)"),
+    (2, 1.0, r"motion\.segments\.2\.blend_s: must be in \[0, 0\.9\] s"),
+    (1, float("nan"), r"motion\.segments\.1\.blend_s: must be in \[0, 0\.6\] s"),
+    (0, 0.1, r"motion\.segments\.0\.blend_s: must be 0 for the first segment"),
+])
+def test_bad_blends_name_the_field_and_the_range(index, blend, message):
+    segments = [dict(s) for s in read_path_segments()]
+    segments[index]["blend_s"] = blend
+    with pytest.raises(ScenarioError, match=message):
+        parse_scenario_motion(segments)
+
+
+def test_a_blend_needs_a_moving_previous_segment(tmp_path):
+    segments = [dict(s) for s in read_path_segments()]
+    segments.insert(1, {"type": "hold", "duration_s": 0.2})
+    segments[2]["blend_s"] = 0.1
+    with pytest.raises(ScenarioError, match=r"motion\.segments\.2\.blend_s: must be 0 for a segment after a hold"):
+        parse_scenario_motion(segments)
+    # A hold has no blend.
+    with pytest.raises(ScenarioError, match=r"motion\.segments\.0\.blend_s: unknown key"):
+        parse_scenario_motion([{"type": "hold", "duration_s": 0.2, "blend_s": 0.1}] + segments[1:])
+    # A path file reports its own field path.
+    text = (tmp_path / "p.toml")
+    text.write_text('[[segments]]\ntype = "translation"\nvector_mm = [0, 0, 100]\nduration_s = 1.0\n'
+                    'blend_s = 0.5\n')
+    with pytest.raises(ScenarioError, match=r"p\.toml: segments\.0\.blend_s: must be 0 for the first"):
+        parse_scenario_motion_source(str(text))
+    # The model checks its own input too.
+    with pytest.raises(ValueError, match=r"segment 2: blend_s must be in \[0, 0\.5\] s"):
+        Path((Translation([1, 0, 0], 0.5), Translation([1, 0, 0], 1.0, blend_s=0.8)))
+    with pytest.raises(ValueError, match="blend_s must be in"):
+        Translation([1, 0, 0], 0.5, blend_s=-1.0)
+
+
+def parse_scenario_motion_source(source: str):
+    data, _ = read_scenario_toml("paper-prism-location1")
+    data["motion"] = {"type": "path", "source": source}
+    return parse_scenario(data).motion

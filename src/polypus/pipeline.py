@@ -69,7 +69,8 @@ def build_grasp(scenario: Scenario, gripper: Gripper, body: bodies.Body) -> Gras
 def build_kinematics(scenario: Scenario, dt_s: float | None = None, time_scale: float = 1.0) -> Kinematics:
     """Sample the scenario's motion.
 
-    ``time_scale`` multiplies the durations of the motion (not the static holds).
+    ``time_scale`` multiplies the durations of the motion and a path's blends
+    (not the static holds).
     """
     if not time_scale > 0:
         raise ScenarioError(f"time_scale must be > 0, got {time_scale}")

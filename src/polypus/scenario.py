@@ -126,6 +126,8 @@ class _SegmentLaw(_Strict):
     law: Literal["piecewise-constant", "quintic"] = "piecewise-constant"
     t1_fraction: float = Field(1.0 / 3.0, gt=0, lt=1)
     t2_fraction: float = Field(2.0 / 3.0, gt=0, lt=1)
+    blend_s: float = Field(0.0, description="start this long before the previous segment ends [s]; "
+                                            "0 = rest to rest (range checked by the path)")
 
     @model_validator(mode="after")
     def _switching_order(self):
@@ -166,12 +168,52 @@ SegmentSpec = Annotated[Union[TranslationSegmentSpec, RotationSegmentSpec, HoldS
                         Field(discriminator="type")]
 
 
+def _check_blends(segments: list) -> None:
+    """Raise a ValidationError at ``segments.k.blend_s`` for a blend out of its range.
+
+    A blend needs a moving previous segment and is at most the shorter of the
+    two durations [s] (see :class:`polypus.paths.Path`).
+    """
+    from pydantic_core import InitErrorDetails, PydanticCustomError
+
+    for k, s in enumerate(segments):
+        blend = getattr(s, "blend_s", 0.0)
+        previous = segments[k - 1] if k > 0 else None
+        if blend == 0:
+            continue
+        if previous is None or previous.type == "hold":
+            where = "the first segment" if previous is None else "a segment after a hold"
+            msg = f"must be 0 for {where} (nothing moving to blend with)"
+        else:
+            limit = min(s.duration_s, previous.duration_s)
+            if 0 <= blend <= limit:
+                continue
+            msg = (f"must be in [0, {limit:g}] s (at most this segment's and the previous segment's "
+                   f"duration)")
+        error = PydanticCustomError("blend_range", msg)
+        raise ValidationError.from_exception_data(
+            "PathSpec", [InitErrorDetails(type=error, loc=("segments", k, "blend_s"), input=blend)])
+
+
+def _segments_total_s(segments: list) -> float:
+    """End of the last segment [s], blends accounted (as :attr:`polypus.paths.Path.total_s`)."""
+    t = 0.0
+    for s in segments:
+        t = (t - getattr(s, "blend_s", 0.0)) + s.duration_s
+    return t
+
+
 class PathFile(_Strict):
     """A named path file (``polypus/scenarios/paths/*.toml``)."""
 
     name: str = ""
     description: str = ""
     segments: list[SegmentSpec] = Field(min_length=1)
+
+    @model_validator(mode="after")
+    def _blends(self) -> "PathFile":
+        _check_blends(self.segments)
+        return self
 
 
 class PathSpec(_Strict):
@@ -204,14 +246,13 @@ class PathSpec(_Strict):
     def _has_segments(self) -> "PathSpec":
         if not self.segments:
             raise ValueError("a path needs segments: give [[motion.segments]] or source = a path name")
+        _check_blends(self.segments)
         return self
 
     @property
     def total_s(self) -> float:
-        t = 0.0
-        for s in self.segments:
-            t = t + s.duration_s
-        return t
+        """End of the last segment [s] (a blended segment starts before the previous one ends)."""
+        return _segments_total_s(self.segments)
 
 
 class TrajectoryCSVSpec(_Strict):
