@@ -101,13 +101,20 @@ def _milp_steps(flagged: np.ndarray, rigid_mvf_N: np.ndarray, max_milps: int | N
 
 
 def _direction_groups(program: EscapeProgram, wrench: np.ndarray, steps: np.ndarray) -> dict[int, int]:
-    """For each step, the first step of ``steps`` whose unit wrench is the same (to 1e-12): holds share it."""
-    first: dict[tuple, int] = {}
+    """For each step, the first step of ``steps`` whose unit wrench is the same (to 1e-9): holds share it."""
+    heads: list[int] = []
+    units: list[np.ndarray] = []
     out = {}
     for s in steps:
         ws, scale = program.unit_wrench(wrench[s])
-        key = tuple(np.round(ws, 12)) if scale > 0 else ("no load",)
-        out[int(s)] = first.setdefault(key, int(s))
+        u = ws if scale > 0 else np.full(6, np.nan)  # no load: its own group
+        near = np.flatnonzero(np.max(np.abs(np.array(units) - u), axis=1) <= 1e-9) if units else []
+        if len(near):
+            out[int(s)] = heads[int(near[0])]
+        else:
+            heads.append(int(s))
+            units.append(u)
+            out[int(s)] = int(s)
     return out
 
 
@@ -115,9 +122,11 @@ def _same_direction(program: EscapeProgram, wrench: np.ndarray, floor_N: np.ndar
                     notes: np.ndarray, s: int, head: int, modes: list, run_milp: bool) -> tuple[float, str]:
     """Step ``s`` from step ``head`` of the same wrench direction: its escape scaled by |w| where proved.
 
-    The largest escape of a direction is homogeneous of degree 1 in |w|; a proved
-    "none above the floor" carries over where the floor, relative to |w|, is not lower.
-    Otherwise ``s`` is solved as ``head`` was.
+    The largest escape of a direction is homogeneous of degree 1 in |w|: a proved largest
+    escape carries over scaled (below this step's floor: none above it); a proved "none
+    above the floor" carries over where the floor, relative to |w|, is not lower (to 1e-6,
+    the rigid solver's accuracy, well inside the MILP's gap). Otherwise ``s`` is solved as
+    ``head`` was.
     """
     _, scale_s = program.unit_wrench(wrench[s])
     _, scale_h = program.unit_wrench(wrench[head])
@@ -126,10 +135,10 @@ def _same_direction(program: EscapeProgram, wrench: np.ndarray, floor_N: np.ndar
         v = escape[head] / scale_h
         if np.isfinite(v) and v * scale_s >= floor_N[s]:
             return v * scale_s, note + " (same direction as a solved step)"
+        if np.isfinite(v) or v == -np.inf and floor_N[s] / scale_s >= floor_N[head] / scale_h * (1 - 1e-6):
+            return -np.inf, "no escape (same direction as a solved step)"
         if v == np.inf:
             return np.inf, note + " (same direction as a solved step)"
-        if floor_N[s] / scale_s >= floor_N[head] / scale_h * (1 - 1e-12):
-            return -np.inf, "no escape (same direction as a solved step)"
     return program.escape_fv_N(wrench[s], floor_N[s], modes, run_milp=run_milp, mode_cache=MODE_CACHE)
 
 
