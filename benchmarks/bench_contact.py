@@ -34,7 +34,8 @@ def stable_benchmark(steps: int) -> list[dict]:
             sol = solve_stable(g.active_p_G, g.active_n_G, p.mu, w, max_milps=0, reference=ref)
             out[label] = (1e6 * (time.perf_counter() - start) / steps, sol)
         fast, ref = out["fast"][1], out["reference"][1]
-        both = np.isfinite(fast.mvf_N) & np.isfinite(ref.mvf_N)
+        proved = np.array(["not proved" not in a and "not proved" not in b for a, b in zip(fast.status, ref.status)])
+        both = np.isfinite(fast.mvf_N) & np.isfinite(ref.mvf_N) & proved  # the difference where both are proved
         rel = np.abs(fast.mvf_N - ref.mvf_N)[both] / np.maximum(ref.mvf_N[both], 1e-9)
         rows.append({"grasp": name if mu is None else f"{name} mu {mu:g}", "model": "stable",
                      "us_per_step": out["fast"][0], "reference_us_per_step": out["reference"][0],
