@@ -57,11 +57,12 @@ Assumptions (stated, and what they cost):
   pushes misses escapes, see :func:`escape_check_steps`);
 * budget: at most ``max_milps`` MILPs per trajectory, spread evenly; the
   other steps try the contact modes of the nearest MILP steps as LPs, and
-  a MILP that reaches its time limit returns the best escape found. Both
+  a MILP that reaches its node limit (``MILP_NODE_LIMIT``, deterministic: the
+  same answer on a loaded machine) returns the best escape found. Both
   can under-estimate the escape (the status says where); the validation
   (tests/validation/test_contact_models.py) is run with these settings.
   ``max_milps=0`` lifts the budget: every step that needs the check gets
-  its MILP (proved unless the time limit is reached).
+  its MILP (proved unless the node limit is reached).
 
 Speed (:mod:`polypus.contact.stable_milp`): a tighter formulation with a
 power cut, the pivot modes and the modes of earlier steps as LPs first (a
@@ -78,7 +79,7 @@ from ..exceptions import InputError
 from ..mvf.problem import MVFSolution
 from .cone import solve_cone
 from .settings import is_flat
-from .stable_milp import (FORCE_BOUND, MILP_REL_GAP, MILP_TIME_LIMIT_S, WORK_FRACTION,  # noqa: F401 (re-exported)
+from .stable_milp import (FORCE_BOUND, MILP_NODE_LIMIT, MILP_REL_GAP, MILP_TIME_LIMIT_S, WORK_FRACTION,  # noqa: F401 (re-exported)
                           EscapeProgram)
 
 #: Most MILPs per trajectory (the other steps that need the check solve LPs).

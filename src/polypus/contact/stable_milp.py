@@ -53,8 +53,11 @@ from .elastic import point_maps
 FORCE_BOUND = 5.0
 #: Least work of the load in an escape, as a fraction of |w| times the unit twist.
 WORK_FRACTION = 1e-4
-#: HiGHS time limit per step [s] and relative gap of the MILP.
-MILP_TIME_LIMIT_S = 2.0
+#: Work limit of one MILP, in branch-and-bound nodes (about 2 s on the paper's wraps): a node
+#: limit, not a time limit, so that an unproved step gives the same answer on a loaded machine as on
+#: an idle one. The time limit [s] is only a guard against a hang. Relative gap of the MILP.
+MILP_NODE_LIMIT = 400
+MILP_TIME_LIMIT_S = 60.0
 MILP_REL_GAP = 1e-4
 #: HiGHS options of the fast path: its primal heuristics off (the pivot and cached modes give the
 #: incumbent; the MILP only has to prove), about 1.5x on the paper's wraps.
@@ -236,7 +239,7 @@ class EscapeProgram:
             integrality = np.zeros(self.n)
         from scipy.optimize import Bounds, LinearConstraint, milp  # scipy.optimize: 0.25 s to import, only here
 
-        options = {"time_limit": MILP_TIME_LIMIT_S, "mip_rel_gap": MILP_REL_GAP}
+        options = {"node_limit": MILP_NODE_LIMIT, "time_limit": MILP_TIME_LIMIT_S, "mip_rel_gap": MILP_REL_GAP}
         if not self.reference and mode is None:
             options.update(FAST_HIGHS_OPTIONS)
         with _quiet_stdout(), warnings.catch_warnings():
@@ -260,7 +263,7 @@ class EscapeProgram:
         the pivot modes are tried first as linear programs; the MILP then looks
         for an escape above the best of them (fast: by more than its relative
         gap, so an infeasible MILP proves the best LP escape the largest
-        within the gap). Where HiGHS reaches its time limit, the best escape
+        within the gap). Where HiGHS reaches its node limit, the best escape
         found is returned and the status says it is not proved to be the
         largest.
 
@@ -301,10 +304,10 @@ class EscapeProgram:
             modes.append(best_mode)
             del modes[:-mode_cache]
         if not np.isfinite(best):
-            return -np.inf, "no escape" if proved else "no escape found (time limit: not proved)"
+            return -np.inf, "no escape" if proved else "no escape found (node limit: not proved)"
         if best >= FORCE_BOUND * (1 - 1e-9):
             return np.inf, "escape up to the force bound"
-        return best * scale, "escape" if proved else "escape (largest found in the time limit, not proved)"
+        return best * scale, "escape" if proved else "escape (largest found in the node limit, not proved)"
 
     def _best_mode(self, ws: np.ndarray, floor: float, modes: list) -> tuple[float, np.ndarray | None]:
         """The largest escape ``Fv`` (units of |w|) over the LPs of the given modes, and its mode."""
