@@ -1,6 +1,7 @@
 """Grasp-search speed along ``paper-warehouse``: ``python benchmarks/bench_search.py [N]``.
 
-In one run: N random palm placements (default 1,000) with the batched fast solver; a 30-candidate
+In one run: N random palm placements (default 1,000) with the batched fast solver, ranked under the
+scenario's (paper's, rigid) contact model and under ``stable`` (the CLI's default); a 30-candidate
 subset (``--subset``) searched with the reference solver (CVXPY + Clarabel) and with the fast one, whose
 exact top ten must rank alike; and the finger closures batched (all placements at once) against one
 placement at a time. Prints candidates per second (wall and per processor-second: on a shared
@@ -51,6 +52,7 @@ def main() -> None:
     ap.add_argument("--json", action="store_true")
     args = ap.parse_args()
     fast = search_benchmark(args.candidates, SCENARIO, solver="fast")
+    stable = search_benchmark(args.candidates, SCENARIO, solver="fast", contact="stable")
     ref = search_benchmark(args.subset, SCENARIO, seed=1, solver="reference")
     sub = search_benchmark(args.subset, SCENARIO, seed=1, solver="fast")
     top = min(10, len(ref["ranking"]))
@@ -59,16 +61,20 @@ def main() -> None:
                        np.asarray(ref["peaks_N"][:top]))) if top else 0.0
     closure = closure_rates()
     if args.json:
-        print(json.dumps({"fast": fast, "reference": ref, "fast_subset": sub, "same_ranking": same_rank,
+        print(json.dumps({"fast": fast, "fast_stable": stable, "reference": ref, "fast_subset": sub, "same_ranking": same_rank,
                           "max_rel_peak_difference": rel, "closure": closure}, indent=1))
         return
-    for label, r in (("fast (batched)", fast), ("reference", ref), ("fast, subset", sub)):
-        print(f"{label:15s} solver={r['solver']:9s} {r['candidates']:5d} candidates x {r['steps']} steps: "
+    for label, r in (("fast (batched)", fast), ("fast, stable", stable), ("reference", ref), ("fast, subset", sub)):
+        print(f"{label:15s} solver={r['solver']:9s} contact={r['contact_model']:7s} "
+              f"{r['candidates']:5d} candidates x {r['steps']} steps: "
               f"{r['candidates_per_s']:7.1f} candidates/s, {r['seconds_per_1000']:7.2f} s per 1,000 "
-              f"(closure {r['closure_s']:.2f} s, solves {r['solve_s']:.2f} s; processor time "
+              f"(closure {r['closure_s']:.2f} s, solves {r['solve_s']:.2f} s, contact model {r['model_s']:.2f} s; "
+              f"processor time "
               f"{r['cpu_s']:.2f} s, {r['candidates'] / r['cpu_s']:.0f} candidates per processor-second)")
     print(f"load average while it ran: {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores")
-    print(f"ratio: {fast['candidates_per_s'] / ref['candidates_per_s']:.0f}x candidates/s (fast over reference)")
+    print(f"ratio: {fast['candidates_per_s'] / ref['candidates_per_s']:.0f}x candidates/s (fast over reference); "
+          f"ranking under stable (the CLI's default) {stable['candidates_per_s'] / fast['candidates_per_s']:.2f}x "
+          f"the rate under rigid")
     print(f"ranking on the {args.subset}-candidate subset: top {top} {'identical' if same_rank else 'DIFFERENT'}, "
           f"peaks within {rel:.1e} relative")
     print(f"closure: {closure['batched_per_s']:.0f} placements/s batched, {closure['single_per_s']:.0f}/s one at a "

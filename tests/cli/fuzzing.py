@@ -432,9 +432,9 @@ def _command_line(draw, command: str, catalogue_file) -> list[str]:
     if command in ("size", "fastest", "robust", "worst-case") and draw(st.integers(0, 4)) == 0:
         args += [draw(st.sampled_from(["--vacuum-kpa", "--safety"])),
                  draw(st.sampled_from(["nan", "inf", "-inf", "0", "-101.325", "-200", "1e300", "1", "-50", "2"]))]
-    if command in ("size", "fastest", "robust", "worst-case"):
-        # The sizing commands' default contact model ("stable", MILPs) takes ~25 s of CPU on the
-        # 12-cup sphere at 12 steps: the fuzzing runs them with the paper's rigid model.
+    if command in ("size", "fastest", "robust", "worst-case", "search"):
+        # The sizing commands' (and the search's) default contact model ("stable", MILPs) takes ~25 s
+        # of CPU on the 12-cup sphere at 12 steps: the fuzzing runs them with the paper's rigid model.
         args += ["--contact", "rigid"]
     if command == "robust":
         args += ["--lose", draw(st.sampled_from(["1", "1", "2", "0", "3"]))]

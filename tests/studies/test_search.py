@@ -199,3 +199,56 @@ def test_fast_and_reference_searches_rank_alike(prism):
     assert top == [c.placement.as_dict() for c in ref.feasible[:5]]
     np.testing.assert_allclose([c.peak_mvf_N for c in fast.feasible[:5]], [c.peak_mvf_N for c in ref.feasible[:5]],
                                rtol=1e-5)
+
+
+def test_a_contact_model_ranks_exactly_from_rigid_lower_bounds(prism):
+    """Under a model bounded below by the paper's (here ``compliant``, a cone program), the search
+    climbs rigid bounds before the model; its top must be that of solving every candidate under the
+    model on every step, and the model must not have been solved for every candidate."""
+    from polypus.contact import solve_contact
+    from polypus.scenario.build import build_contact, with_contact_model
+
+    spec = with_contact_model(prism, "compliant")
+    r = search_grasps(spec, 24, seed=5, refine=False, dt_s=0.05, top=3)
+    assert r.contact_model == "compliant"
+    base = prepare(spec, dt_s=0.05)
+    contact = build_contact(spec)
+    todo = [c for c in r.candidates if c.grasp is not None and (c.feasible or c.resolution)]
+    peaks = []
+    for k, c in enumerate(todo):
+        sol = solve_contact(c.grasp.active_p_G, c.grasp.active_n_G, spec.mu, base.wrench, contact)
+        if sol.feasible.all():
+            peaks.append((float(sol.mvf_N.max()), k))
+    peaks.sort()
+    assert [c.placement.as_dict() for c in r.feasible[:3]] == [todo[k].placement.as_dict() for _, k in peaks[:3]]
+    np.testing.assert_allclose([c.peak_mvf_N for c in r.feasible[:3]], [v for v, _ in peaks[:3]], rtol=1e-6)
+    assert all(c.resolution == "model" for c in r.feasible[:3])
+    assert sum(c.resolution == "model" for c in r.candidates) < len(peaks)  # the bounds saved model solves
+    rigid = search_grasps(prism, 24, seed=5, refine=False, dt_s=0.05, top=3)
+    assert r.feasible[0].peak_mvf_N >= rigid.feasible[0].peak_mvf_N * (1 - 1e-9)  # compliant >= rigid
+
+
+def test_stable_search_pays_no_milp_for_flat_grasps(prism):
+    # Under ``stable`` a grasp whose cup normals are parallel is strongly stable at its rigid MVF, so a
+    # flat candidate's rigid peak on every step is already final.
+    from polypus.contact.settings import is_flat
+    from polypus.scenario.build import with_contact_model
+
+    r = search_grasps(with_contact_model(prism, "stable"), 12, seed=3, refine=False, dt_s=0.05, top=3)
+    assert r.contact_model == "stable"
+    for c in r.feasible[:3]:
+        assert c.resolution == ("full" if is_flat(c.grasp.active_n_G) else "model")
+    if all(is_flat(c.grasp.active_n_G) for c in r.candidates if c.resolution.startswith("model") or c.feasible):
+        assert r.timing["model_s"] == 0.0
+
+
+def test_cli_search_ranks_under_the_sizing_default_unless_told():
+    res = runner.invoke(app, ["search", "paper-prism-location1", "--candidates", "4", "--json", "--dt", "0.05"])
+    assert res.exit_code == 0, res.output
+    assert json.loads(res.stdout)["contact_model"] == "stable"
+    res = runner.invoke(app, ["search", "paper-prism-location1", "--candidates", "4", "--json", "--dt", "0.05",
+                              "--contact", "rigid"])
+    assert res.exit_code == 0, res.output
+    assert json.loads(res.stdout)["contact_model"] == "rigid"
+    res = runner.invoke(app, ["search", "paper-prism-location1", "--contact", "squishy"])
+    assert res.exit_code == 2 and "contact" in res.output

@@ -8,7 +8,7 @@ from typing import Optional
 import typer
 from rich.table import Table
 
-from ..defaults import DEFAULT_SOLVER
+from ..defaults import DEFAULT_SOLVER, SIZING_CONTACT_MODEL
 from ..files.atomic import atomic_path
 from ..scenario.files import load_scenario
 from ..studies.search import distinct, search_grasps
@@ -30,8 +30,12 @@ def search(
     out: Optional[Path] = typer.Option(None, "--out", help="folder for the table (CSV, Parquet) and the picture"),
     contact: ContactOpt = None,
 ) -> None:
-    """Search the palm placement of least peak MVF over the object's surface."""
-    spec = with_contact_model(load_scenario(scenario), contact)
+    """Search the palm placement of least peak MVF over the object's surface.
+
+    The placements are ranked under the sizing default contact model (stable) unless the scenario
+    or --contact names one; --contact rigid ranks by the paper's model.
+    """
+    spec = with_contact_model(load_scenario(scenario), contact, SIZING_CONTACT_MODEL)
     result = search_grasps(spec, candidates, forbid_face, min_cups, seed, solver, dt)
     best = distinct(result.feasible, 10)
     if out is not None:
@@ -47,7 +51,8 @@ def search(
 
 def _print_search(result, best) -> None:
     console.print(f"[bold]{result.scenario}[/]: {len(result.candidates)} placements in {result.seconds:.1f} s "
-                  f"({len(result.feasible)} hold), {result.steps} steps, solver {result.solver}")
+                  f"({len(result.feasible)} hold), {result.steps} steps, solver {result.solver}, "
+                  f"contact model {result.contact_model}")
     faces = result.surface.faces
     if len(faces) <= 24:
         console.print("faces: " + "; ".join(

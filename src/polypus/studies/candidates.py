@@ -37,10 +37,13 @@ class Candidate:
     reason : str
         ``"ok"`` or why the placement is rejected.
     resolution : str
-        ``"full"``: solved on every time step; ``"screen"``: on the screening
-        steps only, ``"probe"``: on the probe step only (see
-        :func:`~polypus.studies.search.pilot_steps`), so ``peak_mvf_N`` is a
-        lower bound; ``""``: not solved.
+        The level of :data:`~polypus.studies.search.LEVELS` it was solved at:
+        ``"probe"`` (the paper's model on the probe step,
+        :func:`~polypus.studies.search.pilot_steps`), ``"screen"`` (on the
+        screening steps), ``"full"`` (on every step), ``"model-screen"`` and
+        ``"model"`` (the search's contact model on the screening steps and on
+        every step); below the final level ``peak_mvf_N`` is a lower bound;
+        ``""``: not solved.
     """
 
     placement: Placement
@@ -98,7 +101,10 @@ class SearchResult:
         Time steps of the trajectory.
     body : Body
     timing : dict
-        ``closure_s`` and ``solve_s``: time in the finger closures and the MVF solves [s].
+        ``closure_s``, ``solve_s`` and ``model_s``: time in the finger closures, the paper
+        model's MVF solves and the contact model's solves (where it differs) [s].
+    contact_model : str
+        The contact model that ranks the placements (its description).
     """
 
     scenario: str
@@ -109,6 +115,7 @@ class SearchResult:
     steps: int
     body: object = field(repr=False, default=None)
     timing: dict = field(default_factory=dict)
+    contact_model: str = "rigid"
 
     @property
     def best(self) -> Candidate:
@@ -135,7 +142,8 @@ class SearchResult:
                          "feasible": c.feasible, "placement": c.placement.as_dict(),
                          "active_cups": c.active_cups, "peak_time_s": c.peak_time_s,
                          "peak_where": c.peak_where, "reason": c.reason})
-        return {"scenario": self.scenario, "solver": self.solver, "evaluated": len(self.candidates),
+        return {"scenario": self.scenario, "solver": self.solver, "contact_model": self.contact_model,
+                "evaluated": len(self.candidates),
                 "seconds": self.seconds, "steps": self.steps,
                 "faces": [f.as_dict() for f in self.surface.faces], "candidates": rows}
 

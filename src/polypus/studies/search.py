@@ -24,12 +24,25 @@ number of active cups are solved together by the batched fast solver
 (:func:`polypus.mvf.registry.solve_mvf_many`), first on one probe sample, then
 the best on more (:func:`pilot_steps`, :func:`confirm`).
 
+Contact model: the ranking is by the scenario's contact model (``[contact]
+model``; the CLI applies the sizing default, ``stable``). Every model but the
+ring option is bounded below by the paper's (rigid) model at every step
+(``compliant``, ``elastic``, ``stable`` and a push bound only remove force sets
+or add conditions), so the rigid peak, and any model's peak on a subset of the
+samples, are lower bounds of the model's full peak. :func:`confirm` climbs a
+ladder of such bounds (:data:`LEVELS`) and evaluates the model itself only on
+the candidates that can still reach the top: a stable grasp's MILPs are paid
+for a handful of candidates, not for every placement, and the places shown are
+exact under the model.
+
 Physics note: with point contacts, cups that all lie on one line (a flat grasp
 of two straight fingers) cannot produce a moment about that line; along a
 3D path such a placement cannot hold, and it is reported with that reason.
 A grasp whose cups face each other across the object (fingers wrapping both
-sides of a narrow part) can hold by squeezing, with locked hinges and friction,
-and may need no vacuum at all: the model allows any compressive cup force.
+sides of a narrow part) can hold by squeezing under the rigid model, with
+locked hinges and friction, and may need no vacuum at all (the paper's model
+allows any compressive cup force); the realistic models do not credit that
+squeeze.
 """
 
 from __future__ import annotations
@@ -39,6 +52,7 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
+from ..contact import ContactSettings
 from ..defaults import DEFAULT_SOLVER, MM
 from ..exceptions import InputError
 from ..geometry.surface import Surface, resolve_faces, surface_of
@@ -47,7 +61,7 @@ from ..gripper.model import Gripper
 from ..mvf.problem import equilibrium_matrix
 from ..mvf.registry import resolve_solver, solve_mvf_many
 from ..pipeline import prepare
-from ..scenario.build import build_contact, closure_settings, path_from_spec, standoff_m
+from ..scenario.build import build_contact, closure_settings, path_from_spec, standoff_m, with_contact_model
 from ..scenario.schema import Scenario
 from ..scenario.files import load_scenario
 from .candidates import Candidate, SearchResult, collinear, distinct
@@ -58,6 +72,12 @@ from .placements import Placement, sample_placements
 #: its own peak a sample must bring one of them to be a screening sample (see :func:`pilot_steps`).
 PILOT = 16
 PILOT_NEAR = 1.0
+
+#: The ladder of lower bounds of a candidate's peak, lowest first: the paper's (rigid) model on the
+#: probe sample, on the screening samples and on every sample, then the search's contact model on
+#: the screening samples and on every sample (the last two only where the model differs from the
+#: paper's for that grasp).
+LEVELS = ("probe", "screen", "full", "model-screen", "model")
 
 # --- evaluation ---------------------------------------------------------------------
 
@@ -79,7 +99,8 @@ class _Problem:
     min_cups: int
     solver: str
     switching_steps: np.ndarray  # every switching sample, the first and the last
-    timing: dict = field(default_factory=lambda: {"closure_s": 0.0, "solve_s": 0.0})
+    contact: ContactSettings = field(default_factory=ContactSettings)
+    timing: dict = field(default_factory=lambda: {"closure_s": 0.0, "solve_s": 0.0, "model_s": 0.0})
     screen: dict = field(default_factory=dict)  # "probe", "steps": the samples chosen by pilot_steps
 
 
@@ -136,26 +157,42 @@ def _close_all(problem: _Problem, placements: list[Placement]) -> list[Candidate
     return out
 
 
+def _rigid_is_lower_bound(contact: ContactSettings) -> bool:
+    """True where the paper's model bounds the model's MVF from below at every step (all but the ring)."""
+    return not contact.ring
+
+
 def _solve(problem: _Problem, candidates: list[Candidate], steps: np.ndarray, resolution: str) -> list[Candidate]:
-    """Solve the MVF of the unrejected candidates on the trajectory's samples ``steps``."""
+    """Solve the MVF of the unrejected candidates on the trajectory's samples ``steps``.
+
+    The levels ``"model-screen"`` and ``"model"`` use the search's contact model, the others the
+    paper's (or the search's model where the paper's is no lower bound of it).
+    """
     todo = [i for i, c in enumerate(candidates) if c.grasp is not None and
             (c.reason == "ok" or c.resolution)]
     grasps = [candidates[i].grasp for i in todo]
+    model_level = resolution.startswith("model")
+    contact = problem.contact if model_level or not _rigid_is_lower_bound(problem.contact) else None
     start = time.perf_counter()
     solutions = solve_mvf_many([g.active_p_G for g in grasps], [g.active_n_G for g in grasps],
-                               problem.scenario.mu, problem.wrench[steps], problem.solver,
-                               contact=build_contact(problem.scenario))
-    problem.timing["solve_s"] += time.perf_counter() - start
+                               problem.scenario.mu, problem.wrench[steps], problem.solver, contact=contact)
+    problem.timing["model_s" if model_level else "solve_s"] += time.perf_counter() - start
     t = problem.kinematics.t_s[steps]
     out = list(candidates)
     for i, g, sol in zip(todo, grasps, solutions):
         if sol.feasible.all():
             s = int(np.argmax(sol.mvf_N))
-            out[i] = replace(out[i], feasible=True, peak_mvf_N=float(sol.mvf_N[s]), peak_time_s=float(t[s]),
-                             peak_where=problem.where[steps[s]], reason="ok", resolution=resolution)
+            prev = out[i]
+            if resolution in ("screen", "model-screen") and prev.feasible and prev.peak_mvf_N > sol.mvf_N[s]:
+                out[i] = replace(prev, resolution=resolution)  # a subset of samples: keep the higher bound
+            else:
+                out[i] = replace(prev, feasible=True, peak_mvf_N=float(sol.mvf_N[s]), peak_time_s=float(t[s]),
+                                 peak_where=problem.where[steps[s]], reason="ok", resolution=resolution)
             continue
         s = int(np.flatnonzero(~sol.feasible)[0])
         why = f"cannot hold from t = {t[s]:.3f} s ({problem.where[steps[s]]})"
+        if resolution.startswith("model"):
+            why += f" under the {problem.contact.model} contact model"
         if collinear(g.active_p_G):
             why += f": all {g.active.sum()} active cups lie on one line, which resists no torque about it"
         elif np.linalg.matrix_rank(equilibrium_matrix(g.active_p_G, g.active_n_G)) < 6:
@@ -217,40 +254,52 @@ def pilot_steps(problem: _Problem, grasps: list[Grasp], pilot: int | None = None
     return steps[[int(np.argmax(peaks))]], steps[keep]
 
 
+def is_final(problem: _Problem, c: Candidate) -> bool:
+    """True where a candidate's peak is its exact peak under the search's contact model."""
+    if c.resolution == "model":
+        return True
+    paper = c.grasp is not None and (problem.contact.same_as_paper_model(c.grasp.active_n_G)
+                                     or not _rigid_is_lower_bound(problem.contact))
+    return c.resolution == "full" and paper
+
+
 def confirm(problem: _Problem, candidates: list[Candidate], top: int = 10, chunk: int = 16,
             screen_chunk: int = 64) -> list[Candidate]:
-    """Rank the candidates, re-solving the best on more samples until the top is exact.
+    """Rank the candidates, re-solving the best on the next level of :data:`LEVELS` until the top is exact.
 
-    A candidate's peak is known on the probe sample, on the screening samples
-    or on every sample (``resolution`` ``"probe"``, ``"screen"``, ``"full"``);
-    the first two are subsets of the full grid, so their peaks are lower
-    bounds of the full one. Candidates are ranked by their best-known peak;
-    while one of the first ``top`` (or of the first ``top`` :func:`distinct`
-    ones) is not solved in full, it is solved on the next level (the probed
-    ones on the screening samples, ``screen_chunk`` at a time with the next
-    probed ones; the screened ones on every sample, ``chunk`` at a time) and
-    the ranking redone. The places shown are then exact: every candidate below
-    them has a lower bound above.
+    A candidate's peak is known at one level of the ladder (``resolution``):
+    the paper's model on the probe sample, on the screening samples, on
+    every sample, then the search's contact model on the screening samples
+    and on every sample. Each level's peak is a lower bound of the next
+    (a subset of the samples; a model that only removes force sets), so of
+    the final one. Candidates are ranked by their best-known peak; while one
+    of the first ``top`` (or of the first ``top`` :func:`distinct` ones) is
+    not final (:func:`is_final`), those at the lowest level among them are
+    solved on the next (with further candidates of that level up to
+    ``screen_chunk`` on the probe level and ``chunk`` on the screening level;
+    the model's levels, a MILP per sample under ``stable``, take only the
+    wanted ones), and the ranking is redone. A candidate in the top can leave
+    it only when its own bound rises, so none of that work is wasted, and
+    the places shown are exact: every candidate below them has a lower bound
+    above.
     """
     full = np.arange(len(problem.kinematics))
     screen = problem.screen.get("steps", full)
+    steps_of = {"probe": screen, "screen": full, "full": screen, "model-screen": full}
     feasible = [c for c in candidates if c.feasible]
     rejected = [c for c in candidates if not c.feasible]
     while True:
         feasible.sort(key=_rank_key)
-        wanted = {id(c): c for c in feasible[:top] + distinct(feasible, top) if c.resolution != "full"}
+        wanted = {id(c): c for c in feasible[:top] + distinct(feasible, top) if not is_final(problem, c)}
         if not wanted:
             break
-        probed = [c for c in wanted.values() if c.resolution == "probe"]
-        if probed:
-            level, steps, size = "probe", screen, screen_chunk
-        else:
-            level, steps, size = "screen", full, chunk
+        level = min((c.resolution for c in wanted.values()), key=LEVELS.index)
         mine = [c for c in wanted.values() if c.resolution == level]
+        size = {"probe": screen_chunk, "screen": chunk}.get(level, 0)
         extra = [c for c in feasible if c.resolution == level and id(c) not in wanted]
         todo = mine + extra[:max(0, size - len(mine))]
         done = {id(c) for c in todo}
-        solved = _solve(problem, todo, steps, "screen" if level == "probe" else "full")
+        solved = _solve(problem, todo, steps_of[level], LEVELS[LEVELS.index(level) + 1])
         feasible = [c for c in feasible if id(c) not in done] + [c for c in solved if c.feasible]
         rejected += [c for c in solved if not c.feasible]
     rejected.sort(key=lambda c: (c.grasp is None, -c.active_cups))
@@ -346,7 +395,8 @@ def search_grasps(
     forbid = frozenset(resolve_faces(list(forbid_faces), surface))
     problem = _Problem(scenario, gripper, body, surface, kinematics, base.wrench,
                        _where_labels(scenario, kinematics), closure_settings(scenario), standoff_m(scenario, gripper),
-                       forbid, int(min_cups), resolve_solver(solver), screening_steps(kinematics))
+                       forbid, int(min_cups), resolve_solver(solver), screening_steps(kinematics),
+                       build_contact(scenario))
     rng = np.random.default_rng(seed)
     placements = []
     if include_scenario:
@@ -359,7 +409,7 @@ def search_grasps(
         candidates += _refine(problem, candidates)
     candidates = confirm(problem, candidates, top)
     return SearchResult(scenario.name, candidates, surface, problem.solver, time.perf_counter() - start,
-                        len(kinematics), body, dict(problem.timing))
+                        len(kinematics), body, dict(problem.timing), problem.contact.describe())
 
 
 def _refine(problem: _Problem, candidates: list[Candidate], seeds: int = 5,
@@ -387,7 +437,7 @@ def _refine(problem: _Problem, candidates: list[Candidate], seeds: int = 5,
 
 
 def search_benchmark(n_candidates: int = 1000, scenario: str = "paper-prism-location1", seed: int = 0,
-                     solver: str = DEFAULT_SOLVER) -> dict:
+                     solver: str = DEFAULT_SOLVER, contact: str | None = None) -> dict:
     """Speed of the search along a scenario's trajectory (default ``paper-warehouse``).
 
     A short warm-up run compiles (or loads) the solver first. Returns
@@ -397,9 +447,11 @@ def search_benchmark(n_candidates: int = 1000, scenario: str = "paper-prism-loca
     processor time of this process in it (every thread), the time
     spent in the finger closures and in the MVF solves (pilot, screening and
     confirmation), and the feasible placements best first with their peaks
-    (the first ten exact), to compare the ranking of two solvers.
+    (the first ten exact), to compare the ranking of two solvers; ``contact``
+    names the ranking's contact model (default the scenario's; ``model_s`` is
+    the time in its own solves where it differs from the paper's).
     """
-    spec = load_scenario(scenario)
+    spec = with_contact_model(load_scenario(scenario), contact)
     search_grasps(spec, 4, seed=seed + 1, solver=solver, refine=False, include_scenario=False)
     t0, c0 = time.perf_counter(), time.process_time()
     result = search_grasps(spec, n_candidates, seed=seed, solver=solver, refine=False, include_scenario=False)
@@ -408,5 +460,6 @@ def search_benchmark(n_candidates: int = 1000, scenario: str = "paper-prism-loca
     return {"scenario": scenario, "solver": result.solver, "steps": result.steps, "candidates": n,
             "seconds": seconds, "candidates_per_s": n / seconds, "seconds_per_1000": 1000 * seconds / n,
             "cpu_s": cpu, "closure_s": result.timing["closure_s"], "solve_s": result.timing["solve_s"],
+            "model_s": result.timing["model_s"], "contact_model": result.contact_model,
             "ranking": [c.placement.as_dict() for c in result.feasible],
             "peaks_N": [c.peak_mvf_N for c in result.feasible]}
