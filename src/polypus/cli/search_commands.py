@@ -36,7 +36,9 @@ def search(
     or --contact names one; --contact rigid ranks by the paper's model.
     """
     spec = with_contact_model(load_scenario(scenario), contact, SIZING_CONTACT_MODEL)
-    result = search_grasps(spec, candidates, forbid_face, min_cups, seed, solver, dt)
+    with console.status(f"searching {spec.name}") as status:
+        result = search_grasps(spec, candidates, forbid_face, min_cups, seed, solver, dt,
+                               on_stage=lambda message: status.update(f"{spec.name}: {message}"))
     best = distinct(result.feasible, 10)
     if out is not None:
         _write_search_outputs(result, best, spec.name, out)

@@ -49,6 +49,7 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass, field, replace
+from typing import Callable
 
 import numpy as np
 
@@ -100,6 +101,7 @@ class _Problem:
     solver: str
     switching_steps: np.ndarray  # every switching sample, the first and the last
     contact: ContactSettings = field(default_factory=ContactSettings)
+    on_stage: Callable[[str], None] = lambda message: None  # what the search is doing (a status line)
     timing: dict = field(default_factory=lambda: {"closure_s": 0.0, "solve_s": 0.0, "model_s": 0.0})
     screen: dict = field(default_factory=dict)  # "probe", "steps": the samples chosen by pilot_steps
 
@@ -299,6 +301,9 @@ def confirm(problem: _Problem, candidates: list[Candidate], top: int = 10, chunk
         extra = [c for c in feasible if c.resolution == level and id(c) not in wanted]
         todo = mine + extra[:max(0, size - len(mine))]
         done = {id(c) for c in todo}
+        model = problem.contact.model if level in ("full", "model-screen") else "rigid"
+        problem.on_stage(f"ranking: {len(todo)} candidates under {model}, "
+                         f"{'every step' if level in ('screen', 'model-screen') else 'the screening steps'}")
         solved = _solve(problem, todo, steps_of[level], LEVELS[LEVELS.index(level) + 1])
         feasible = [c for c in feasible if id(c) not in done] + [c for c in solved if c.feasible]
         rejected += [c for c in solved if not c.feasible]
@@ -346,6 +351,7 @@ def search_grasps(
     refine: bool = True,
     include_scenario: bool = True,
     top: int = 10,
+    on_stage: Callable[[str], None] | None = None,
 ) -> SearchResult:
     """Search the palm placement of least peak MVF along the scenario's trajectory.
 
@@ -377,6 +383,8 @@ def search_grasps(
         :func:`pilot_steps`: a lower bound of its peak); the best are then
         solved on the screening steps and on every step until the first
         ``top`` cannot change (:func:`confirm`).
+    on_stage : callable, optional
+        Called with a short message at each stage (a status line for a terminal).
 
     Returns
     -------
@@ -396,7 +404,7 @@ def search_grasps(
     problem = _Problem(scenario, gripper, body, surface, kinematics, base.wrench,
                        _where_labels(scenario, kinematics), closure_settings(scenario), standoff_m(scenario, gripper),
                        forbid, int(min_cups), resolve_solver(solver), screening_steps(kinematics),
-                       build_contact(scenario))
+                       build_contact(scenario), on_stage or (lambda message: None))
     rng = np.random.default_rng(seed)
     placements = []
     if include_scenario:
@@ -404,8 +412,10 @@ def search_grasps(
         placements.append(Placement(point, np.asarray(scenario.grasp.finger_axis, dtype=float),
                                     int(surface.face_at(point)[0]), "scenario"))
     placements += sample_placements(surface, gripper, n_candidates, rng, set(forbid))
+    problem.on_stage(f"closing the fingers of {len(placements)} placements and probing them")
     candidates = evaluate(problem, placements)
     if refine:
+        problem.on_stage("refining the best placements")
         candidates += _refine(problem, candidates)
     candidates = confirm(problem, candidates, top)
     return SearchResult(scenario.name, candidates, surface, problem.solver, time.perf_counter() - start,
