@@ -70,3 +70,19 @@ def test_where_no_squeeze_is_needed_the_sizing_default_is_the_rigid_mvf(name, mu
     p = prepared_case(name, mu, 0.01)
     steps = _around_first_switch(p, 0.011)
     np.testing.assert_allclose(_mvf(p, SIZING_CONTACT_MODEL, steps), _mvf(p, "rigid", steps), rtol=1e-6, atol=1e-6)
+
+
+def test_the_6l_spheres_final_hold_meets_the_onset_once_the_contacts_are_stiff():
+    """At the default contact softness (0.5 ms) the 6L sphere's final hold lets go 9.5 % above the
+    sizing default (README); with stiffer contacts the onset comes down to it: the gap is the
+    simulation's softness, not the model."""
+    from polypus.sim import SimSettings, onset_of
+    from polypus.sim.validation import ValidationCase
+
+    pytest.importorskip("mujoco")
+    p = prepared_case("paper-sphere-6L", None, 0.01)
+    final = _mvf(p, SIZING_CONTACT_MODEL, [-1])[0]
+    stiff = SimSettings(timestep_s=5e-5, timeconst_s=2e-4)
+    onset = onset_of(ValidationCase("paper-sphere-6L").prepared(), stiff, final_hold=True, rtol=0.002,
+                     held_tol_m=None).onset.onset_N
+    assert final / onset == pytest.approx(1.0, abs=0.01)  # measured: 16.99 / 17.03 N
