@@ -92,7 +92,8 @@ def reproduce(
                                          "side on the validation cases, with the simulated onsets (minutes)"),
 ) -> None:
     """Run every built-in paper scenario and compare with the paper's numbers."""
-    from ..studies.reproduce import contact_comparison, run_paper_scenarios, write_outputs
+    from ..studies.reproduce import (contact_comparison, run_paper_scenarios, write_contact_figures,
+                                     write_outputs)
 
     with console.status("solving the paper's scenarios..."):
         results, rows = run_paper_scenarios(solver, contact)
@@ -106,7 +107,16 @@ def reproduce(
     for row in rows:
         if row.note and "polypus gives" in row.note:
             console.print(f"[bold]{row.scenario}[/]: {row.note}", soft_wrap=True)
-    written = write_outputs(results, rows, out)
+    contact_figures: list[tuple[str, Path]] = []
+    words: list[str] = []
+    if compare_contact:
+        with console.status("solving the validation cases under every contact model..."):
+            cases, words, bands = contact_comparison(out)
+        contact_figures = write_contact_figures(bands, out)
+        _print_contact_comparison(cases, words)
+    written = write_outputs(results, rows, out, contact_figures, words)
+    if compare_contact:
+        written += [out / "contact_models.json"] + [png for _, png in contact_figures]
     if simulate:
         from ..sim.validation import VALIDATION_COLUMNS, markdown_table, validation_table, write_validation
 
@@ -114,11 +124,6 @@ def reproduce(
             sim_rows = validation_table(pads=("rigid",))
         console.print(markdown_table(sim_rows, VALIDATION_COLUMNS))
         written += write_validation(sim_rows, out)
-    if compare_contact:
-        with console.status("solving the validation cases under every contact model..."):
-            cases, words = contact_comparison(out)
-        written.append(out / "contact_models.json")
-        _print_contact_comparison(cases, words)
     console.print(f"wrote {len(written)} files to {out}/")
 
 

@@ -2,13 +2,15 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Sequence
 
 import numpy as np
 
 from ..contact.validation import paper_conclusions, validation_table
-from ..defaults import DEFAULT_SOLVER
+from ..cups import load_catalogue
+from ..defaults import DEFAULT_SAFETY_FACTOR, DEFAULT_SOLVER, DEFAULT_VACUUM_KPA
 from ..mvf.registry import solve_mvf
 from ..pipeline import ScenarioResult, prepare, solve_prepared
 from ..scenario.build import with_contact_model
@@ -110,15 +112,115 @@ def run_paper_scenarios(solver: str = DEFAULT_SOLVER,
     return results, rows
 
 
-def contact_comparison(out_dir: str | Path | None = None, dt_s: float = 0.01) -> tuple[list[dict], list[str]]:
-    """The validation cases under every contact model beside the simulated onsets, and in words what
-    each model changes in the paper's conclusions (:mod:`polypus.contact.validation`); written to
-    ``contact_models.json`` in ``out_dir`` where given."""
-    rows = validation_table(dt_s)
+@dataclass(frozen=True)
+class ContactBand:
+    """MVF(t) of one validation case under every contact model, and the band between the models.
+
+    Attributes
+    ----------
+    scenario : str
+    mu : float
+    t_s : (N,) array
+        The time grid, shared by every model (one prepared scenario).
+    mvf_N : dict of str to (N,) array
+        Per model, its MVF [N]; NaN where it cannot hold the step.
+    simulated_peak_N, simulated_final_N : float or None
+        The simulated onsets of slip over the motion and in the final hold (None: not simulated).
+    cup_limits_N : dict of str to float
+        Each catalogued cup's capacity / S [N], as ``paper_conclusions`` selects them.
+    """
+
+    scenario: str
+    mu: float
+    t_s: np.ndarray
+    mvf_N: dict[str, np.ndarray]
+    simulated_peak_N: float | None = None
+    simulated_final_N: float | None = None
+    cup_limits_N: dict[str, float] = field(default_factory=dict)
+
+    @property
+    def low_N(self) -> np.ndarray:
+        """The lowest model's MVF at every step (over the models that hold it; NaN where none does)."""
+        return _over_models(np.fmin, self.mvf_N)
+
+    @property
+    def high_N(self) -> np.ndarray:
+        """The highest model's MVF at every step (over the models that hold it; NaN where none does)."""
+        return _over_models(np.fmax, self.mvf_N)
+
+    @property
+    def cannot_hold(self) -> np.ndarray:
+        """Steps that some model cannot hold (the band's top is then that model's infinity)."""
+        return np.any([np.isnan(v) for v in self.mvf_N.values()], axis=0)
+
+    @property
+    def label(self) -> str:
+        return f"{self.scenario}, mu = {self.mu:g}"
+
+
+def _over_models(pick, curves: dict[str, np.ndarray]) -> np.ndarray:
+    """``np.fmin`` / ``np.fmax`` folded over the models' curves: NaN (cannot hold) is skipped."""
+    values = list(curves.values())
+    out = values[0].copy()
+    for v in values[1:]:
+        out = pick(out, v)
+    return out
+
+
+def cup_limits_N(safety_factor: float = DEFAULT_SAFETY_FACTOR,
+                 vacuum_kPa: float = DEFAULT_VACUUM_KPA) -> dict[str, float]:
+    """The built-in catalogue's cups as ``{"name / S = 17.0 N": capacity / S [N]}`` at ``vacuum_kPa``."""
+    limits = {c.name: c.capacity_N(vacuum_kPa) / safety_factor for c in load_catalogue().cups}
+    return {f"{name} / S = {limit:.1f} N": limit for name, limit in limits.items()}
+
+
+class CurveCollector:
+    """Keeps the MVF curve of every (case, model) that :func:`~polypus.contact.validation.validation_table`
+    solves (its ``on_result``), and makes the cases' :class:`ContactBand` from them."""
+
+    def __init__(self) -> None:
+        self.t_s: dict[tuple[str, float], np.ndarray] = {}
+        self.mvf_N: dict[tuple[str, float], dict[str, np.ndarray]] = {}
+
+    def __call__(self, scenario: str, mu: float, model: str, result: ScenarioResult) -> None:
+        self.t_s.setdefault((scenario, mu), result.kinematics.t_s)
+        self.mvf_N.setdefault((scenario, mu), {})[model] = np.where(result.solution.feasible,
+                                                                    result.solution.mvf_N, np.nan)
+
+    def bands(self, rows: Sequence[dict], limits_N: dict[str, float]) -> list[ContactBand]:
+        """One band per row of the validation table, with the row's simulated onsets."""
+        return [ContactBand(r["scenario"], r["mu"], self.t_s[(r["scenario"], r["mu"])],
+                            self.mvf_N[(r["scenario"], r["mu"])], r.get("simulated_peak_N"),
+                            r.get("simulated_final_N"), limits_N) for r in rows]
+
+
+def contact_comparison(out_dir: str | Path | None = None, dt_s: float = 0.01,
+                       simulate: bool = True) -> tuple[list[dict], list[str], list[ContactBand]]:
+    """The validation cases under every contact model beside the simulated onsets, in words what each
+    model changes in the paper's conclusions (:mod:`polypus.contact.validation`), and each case's MVF
+    curves with the band between the models; the table and the words written to ``contact_models.json``
+    in ``out_dir`` where given (the figures: :func:`write_contact_figures`)."""
+    curves = CurveCollector()
+    rows = validation_table(dt_s, simulate, on_result=curves)
     words = paper_conclusions(rows)
+    bands = curves.bands(rows, cup_limits_N())
     if out_dir is not None:
         write_json({"dt_s": dt_s, "cases": rows, "conclusions": words}, Path(out_dir) / "contact_models.json")
-    return rows, words
+    return rows, words, bands
+
+
+def contact_figure_stem(band: ContactBand) -> str:
+    """``contact_paper-sphere-3L_mu1.0``: the file stem of a case's figure."""
+    return f"contact_{band.scenario}_mu{band.mu:g}"
+
+
+def write_contact_figures(bands: list[ContactBand], out_dir: str | Path) -> list[tuple[str, Path]]:
+    """One PNG per validation case (:func:`polypus.viz.plotting.plot_contact_band`); ``(caption, path)``."""
+    from ..viz.plotting import plot_contact_band  # matplotlib: only when figures are written
+
+    out = Path(out_dir)
+    return [(f"{b.label}: MVF under each contact model", plot_contact_band(b, out / f"{contact_figure_stem(b)}.png"))
+            for b in bands]
 
 
 def _legend_label(name: str) -> str:
@@ -133,8 +235,13 @@ def _legend_label(name: str) -> str:
     return f"R = {tag}"
 
 
-def write_outputs(results: dict[str, ScenarioResult], rows: list[ComparisonRow], out_dir: str | Path) -> list[Path]:
-    """Write ``summary.json``, a CSV per scenario, the paper's figures and ``report.html``."""
+def write_outputs(results: dict[str, ScenarioResult], rows: list[ComparisonRow], out_dir: str | Path,
+                  contact_figures: Sequence[tuple[str, Path]] = (), contact_words: Sequence[str] = ()) -> list[Path]:
+    """Write ``summary.json``, a CSV per scenario, the paper's figures and ``report.html``.
+
+    ``contact_figures`` (already written, :func:`write_contact_figures`) and ``contact_words``
+    (:func:`contact_comparison`'s) go into the report's section on the contact models.
+    """
     from ..viz.plotting import plot_mvf  # matplotlib: only when figures are written
     from ..viz.report import reproduce_report
 
@@ -150,5 +257,5 @@ def write_outputs(results: dict[str, ScenarioResult], rows: list[ComparisonRow],
             figures.append((title, plot_mvf([results[n] for n in present], labels, out / f"{stem}.png",
                                             x, title)))
     written += [png for _, png in figures]
-    written.append(reproduce_report(results, rows, figures, out / "report.html"))
+    written.append(reproduce_report(results, rows, figures, out / "report.html", contact_figures, contact_words))
     return written

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import io
 from pathlib import Path
-from typing import Sequence
+from typing import TYPE_CHECKING, Sequence
 
 import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
@@ -18,6 +18,9 @@ from matplotlib.figure import Figure
 
 from ..files.atomic import atomic_path
 from ..pipeline import ScenarioResult
+
+if TYPE_CHECKING:
+    from ..studies.reproduce import ContactBand
 
 CUP_LINES_N = {"VASB-30 (34 N)": 34.0, "VASB-40 (56 N)": 56.0}
 
@@ -110,6 +113,54 @@ def plot_mvf(
         ax_theta.grid(alpha=0.3)
     else:
         ax.set_xlabel("theta [deg]")
+    fig.tight_layout()
+    return save_png(fig, path)
+
+
+#: Colours of the contact models in the band figures (the softer the model, the warmer).
+MODEL_COLOURS = {"rigid": "tab:blue", "stable": "tab:green", "compliant": "tab:orange", "elastic": "tab:red"}
+#: Their line styles: ``rigid`` wide and solid, so that ``stable`` (dashed) shows where the two coincide.
+MODEL_LINES = {"rigid": {"lw": 2.6, "ls": "-"}, "stable": {"lw": 1.5, "ls": (0, (5, 2))},
+               "compliant": {"lw": 1.4, "ls": "-"}, "elastic": {"lw": 1.4, "ls": "-"}}
+
+
+def plot_contact_band(band: "ContactBand", path: str | Path, title: str = "") -> Path:
+    """MVF(t) of one case under every contact model, the band between the lowest and the highest shaded.
+
+    The simulated onset of slip over the motion is a dash-dotted line, that of the final hold a
+    marker at the last step; each catalogued cup's capacity / S a dotted line; steps that a
+    model cannot hold a red tick along the top.
+
+    Parameters
+    ----------
+    band : ContactBand
+        What :func:`polypus.studies.reproduce.contact_comparison` returns, one per case.
+    path : path
+        PNG file to write (atomically).
+    """
+    fig, ax = _subplots(figsize=(8.4, 4.4))
+    t = band.t_s
+    ax.fill_between(t, band.low_N, band.high_N, color="0.55", alpha=0.25, lw=0, label="band between the models")
+    for model, mvf in band.mvf_N.items():
+        label = f"{model} (peak {np.nanmax(mvf):.2f} N)" if np.isfinite(mvf).any() else f"{model} (cannot hold)"
+        ax.plot(t, mvf, color=MODEL_COLOURS.get(model), label=label, **MODEL_LINES.get(model, {"lw": 1.4}))
+    if band.simulated_peak_N is not None:
+        ax.axhline(band.simulated_peak_N, color="k", ls="-.", lw=1.1,
+                   label=f"simulated onset {band.simulated_peak_N:.2f} N\n(MuJoCo, rigid pads)")
+    if band.simulated_final_N is not None:
+        ax.plot([t[-1]], [band.simulated_final_N], "kD", ms=6, clip_on=False,
+                label=f"simulated final-hold onset {band.simulated_final_N:.2f} N")
+    if band.cannot_hold.any():
+        ax.plot(t[band.cannot_hold], np.full(int(band.cannot_hold.sum()), 1.0), "|", color="tab:red", ms=8,
+                transform=ax.get_xaxis_transform(), label="a model cannot hold")
+    _mark_cups(ax, band.cup_limits_N)
+    ax.set_xlabel("time [s]")
+    ax.set_ylabel("minimum vacuum force per cup [N]")
+    ax.set_xlim(t[0], t[-1])
+    ax.set_ylim(bottom=0)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0)
+    ax.set_title(title or f"{band.label}: MVF under each contact model", fontsize=10)
     fig.tight_layout()
     return save_png(fig, path)
 

@@ -247,7 +247,8 @@ def sweep_report(results: str | Path, path: str | Path, title: str | None = None
 
 
 def reproduce_report(results: dict, rows: Sequence, figures: Sequence[tuple[str, Path]],
-                     path: str | Path) -> Path:
+                     path: str | Path, contact_figures: Sequence[tuple[str, Path]] = (),
+                     contact_words: Sequence[str] = ()) -> Path:
     """Write the HTML report of ``polypus reproduce``.
 
     Parameters
@@ -259,6 +260,9 @@ def reproduce_report(results: dict, rows: Sequence, figures: Sequence[tuple[str,
         The figures already written by :func:`polypus.reproduce.write_outputs`.
     path : path
         HTML file to write (atomically).
+    contact_figures, contact_words : sequences
+        ``reproduce --compare-contact``: each validation case's MVF under every contact model
+        (PNG paths with captions) and what each model changes in the paper's conclusions.
     """
     table = pd.DataFrame([r.as_dict() for r in rows])
     if len(table):
@@ -272,4 +276,9 @@ def reproduce_report(results: dict, rows: Sequence, figures: Sequence[tuple[str,
     sections = [("polypus against the paper", table_html(table)),
                 ("Figures", "\n".join(figs) or "<p>no paper figure among these scenarios</p>"),
                 ("Scenarios", table_html(summary))]
+    if contact_figures or contact_words:
+        words = "".join(f"<li>{html.escape(w)}</li>" for w in contact_words)
+        sections.append(("Contact models: the band between them, and the simulated onset",
+                         (f"<ul>{words}</ul>" if words else "")
+                         + "\n".join(figure_html(Path(png).read_bytes(), c) for c, png in contact_figures)))
     return write_html(page_html("polypus: reproduction of the paper", sections), path)
