@@ -8,7 +8,7 @@ with ``--table``, the validation table of the README (every model against the si
 import argparse
 import json
 
-from polypus.contact.benchmark import contact_benchmark
+from polypus.contact.benchmark import contact_benchmark, format_speed
 from polypus.contact.validation import validation_table
 
 
@@ -22,10 +22,7 @@ def main() -> None:
     if args.json:
         print(json.dumps({"speed": speed, "validation": table}, indent=1))
         return
-    for r in speed:
-        ref = "-" if r["reference_us_per_step"] is None else f"{r['reference_us_per_step']:9.0f}"
-        ratio = "-" if r["ratio"] is None else f"{r['ratio']:6.1f}x"
-        print(f"{r['grasp']:22s} {r['model']:10s} {r['us_per_step']:10.0f} us/step   reference {ref} us/step  {ratio}")
+    print(format_speed(speed))
     if table:
         fmt = lambda v: "-" if v is None else f"{v:.2f}"  # noqa: E731
         for r in table:

@@ -11,7 +11,7 @@ from rich.console import Console
 from ..files.resultstore import ResultStore
 from ..studies.sweep import SweepError, load_sweep
 from ..studies.sweep_run import open_client, progress_bar, run_sweep
-from .common import EXIT_INCOMPLETE, EXIT_INTERRUPTED, console, fail, guarded
+from .common import EXIT_INCOMPLETE, EXIT_INTERRUPTED, ContactOpt, console, fail, guarded
 
 
 @guarded
@@ -22,9 +22,10 @@ def sweep(
                                             help="address of a running Dask scheduler, tcp://HOST:PORT"),
     workers: Optional[int] = typer.Option(None, "--workers", help="local worker processes (default: all cores)"),
     batch_size: Optional[int] = typer.Option(None, "--batch-size", help="cases per Dask task"),
+    contact: ContactOpt = None,
 ) -> None:
     """Run every case of a sweep on Dask; rerun the same command to resume."""
-    spec = load_sweep(sweep_file)
+    spec = load_sweep(sweep_file, contact)
     if workers is not None and workers < 1:
         raise SweepError(f"--workers must be >= 1, got {workers}")
     if batch_size is not None and batch_size < 1:

@@ -8,16 +8,20 @@ reference of the same program in the same run.
 from __future__ import annotations
 
 import time
+from typing import Sequence
 
 import numpy as np
 
 from . import ContactSettings, solve_contact
 from .reference import elastic_forces_reference, solve_cone_reference
+from .settings import MODEL_NAMES
 from .validation import prepared_case
 
 
-def contact_benchmark(steps: int = 200, reference_steps: int = 20) -> list[dict]:
-    """Microseconds per step of each model, and of its CVXPY reference, on the box and the trapezoid.
+def contact_benchmark(steps: int = 200, reference_steps: int = 20,
+                      models: Sequence[str] = MODEL_NAMES) -> list[dict]:
+    """Microseconds per step of each model (of ``models``), and of its CVXPY reference, on the box and the
+    trapezoid.
 
     Returns
     -------
@@ -36,7 +40,7 @@ def contact_benchmark(steps: int = 200, reference_steps: int = 20) -> list[dict]
         g = p.grasp
         idx = np.linspace(0, len(p.wrench) - 1, steps).round().astype(int)
         w = p.wrench[idx]
-        for model in ("rigid", "compliant", "elastic", "stable"):
+        for model in models:
             n = min(steps, 40) if model == "stable" else steps
             start = time.perf_counter()
             solve_contact(g.active_p_G, g.active_n_G, p.mu, w[:n], ContactSettings(model=model, max_push_N=1e6)
@@ -55,3 +59,14 @@ def contact_benchmark(steps: int = 200, reference_steps: int = 20) -> list[dict]
             rows.append({"grasp": name, "model": model, "us_per_step": us, "reference_us_per_step": ref,
                          "ratio": None if ref is None else ref / us})
     return rows
+
+
+def format_speed(rows: list[dict]) -> str:
+    """:func:`contact_benchmark`'s rows, one line each: us/step, the reference's, and their ratio."""
+    lines = []
+    for r in rows:
+        ref = "-" if r["reference_us_per_step"] is None else f"{r['reference_us_per_step']:9.0f}"
+        ratio = "-" if r["ratio"] is None else f"{r['ratio']:6.1f}x"
+        lines.append(f"{r['grasp']:22s} {r['model']:10s} {r['us_per_step']:10.0f} us/step   reference {ref} "
+                     f"us/step  {ratio}")
+    return "\n".join(lines)

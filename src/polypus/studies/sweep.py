@@ -49,7 +49,7 @@ from ..cups import load_catalogue, select_cup
 from ..defaults import DEFAULT_SAFETY_FACTOR, DEFAULT_SOLVER, DEFAULT_VACUUM_KPA
 from ..exceptions import InputError, PolypusError
 from ..pipeline import Prepared, prepare, solve_prepared
-from ..scenario.build import build_body, build_grasp, build_gripper
+from ..scenario.build import build_body, build_grasp, build_gripper, with_contact_model
 from .retime import retime
 from ..scenario.files import parse_scenario, read_scenario_toml
 
@@ -59,7 +59,7 @@ CURVE_POINTS = 400
 #: Columns of a result row that are not inputs (the inputs are named by their dotted path).
 OUTPUT_COLUMNS = ("case_id", "case_index", "ok", "feasible", "reason", "peak_mvf_N", "peak_time_s",
                   "peak_theta_deg", "final_mvf_N", "first_infeasible_time_s", "active_cups", "steps",
-                  "curve_t_s", "curve_mvf_N", "solver", "solve_s", "selected_cup", "cup_capacity_N",
+                  "curve_t_s", "curve_mvf_N", "solver", "contact", "solve_s", "selected_cup", "cup_capacity_N",
                   "retime_motion_time_s", "retime_total_time_s", "retime_reason")
 #: Columns a sweep with ``retime = { cup = ..., safety = ... }`` adds (issue 12).
 RETIME_COLUMNS = OUTPUT_COLUMNS[-3:]
@@ -198,7 +198,8 @@ def _format_error(source: str, exc: ValidationError) -> str:
     return f"{source}: {loc or 'sweep'}: {msg}"
 
 
-def parse_sweep(data: dict, source: str = "sweep", base_dir: Path | None = None) -> Sweep:
+def parse_sweep(data: dict, source: str = "sweep", base_dir: Path | None = None,
+                contact: str | None = None) -> Sweep:
     """Validate a sweep given as a dictionary and expand its cases.
 
     Parameters
@@ -209,6 +210,10 @@ def parse_sweep(data: dict, source: str = "sweep", base_dir: Path | None = None)
         Label used in error messages.
     base_dir : Path, optional
         Folder against which a relative ``base`` path is resolved.
+    contact : str, optional
+        Contact model of every case (``--contact``): set as ``contact.model`` after the file's
+        ``[set]``, so it is part of each case's data and id (a resumed sweep under another model
+        solves its cases anew).
 
     Raises
     ------
@@ -232,6 +237,8 @@ def parse_sweep(data: dict, source: str = "sweep", base_dir: Path | None = None)
         for path in case:
             check_field_path(base_model, path, f"{source}: cases[{i}].{path}")
     fixed = apply_overrides(base_data, spec.set)
+    if contact is not None:
+        fixed = apply_overrides(fixed, _contact_override(spec, base_model, contact))
     cases = [
         _make_case(i, fixed, inputs)
         for i, inputs in enumerate(_case_inputs(spec))
@@ -239,8 +246,21 @@ def parse_sweep(data: dict, source: str = "sweep", base_dir: Path | None = None)
     return Sweep(spec, source, base_source, cases, cup_choice(spec, base_dir))
 
 
-def load_sweep(path: str | Path) -> Sweep:
-    """Read and validate a sweep TOML file (a relative ``base`` path is taken from its folder)."""
+def _contact_override(spec: SweepSpec, base_model, contact: str) -> dict[str, str]:
+    """``{"contact.model": contact}``, checked against the base scenario's contact parameters."""
+    varied = list(spec.vary) + [k for c in spec.cases for k in c]
+    if "contact.model" in varied:
+        raise SweepError("--contact: the sweep varies contact.model itself; drop one of the two")
+    try:
+        with_contact_model(base_model, contact)
+    except InputError as exc:
+        raise SweepError(f"--contact: {exc}") from None
+    return {"contact.model": contact}
+
+
+def load_sweep(path: str | Path, contact: str | None = None) -> Sweep:
+    """Read and validate a sweep TOML file (a relative ``base`` path is taken from its folder); ``contact``:
+    the contact model of every case (:func:`parse_sweep`)."""
     path = Path(path)
     if not path.is_file():
         raise SweepError(f"{path}: no such sweep file")
@@ -250,7 +270,7 @@ def load_sweep(path: str | Path) -> Sweep:
         raise SweepError(f"{path}: cannot read: {exc}") from None
     except tomllib.TOMLDecodeError as exc:
         raise SweepError(f"{path}: not valid TOML: {exc}") from None
-    return parse_sweep(data, str(path), base_dir=path.parent)
+    return parse_sweep(data, str(path), base_dir=path.parent, contact=contact)
 
 
 def _case_inputs(spec: SweepSpec) -> Iterable[dict[str, Any]]:
@@ -324,7 +344,8 @@ def apply_overrides(data: dict, overrides: dict[str, Any]) -> dict:
 
 
 def _failure_row(case: Case, reason: str) -> dict:
-    return {"ok": False, "feasible": False, "reason": reason}
+    return {"ok": False, "feasible": False, "reason": reason,
+            "contact": (case.data.get("contact") or {}).get("model") or "rigid"}
 
 
 def _result_row(result) -> dict:
@@ -346,6 +367,7 @@ def _result_row(result) -> dict:
         "steps": s["steps"],
         "curve_t_s": result.kinematics.t_s[idx].tolist(),
         "curve_mvf_N": [float(v) if np.isfinite(v) else None for v in mvf[idx]],
+        "contact": result.contact,
     }
 
 
