@@ -52,11 +52,13 @@ def _theta_deg(result: ScenarioResult) -> np.ndarray:
     return np.rad2deg(result.kinematics.theta_rad)
 
 
-def _mark_cups(ax, cup_lines_N: dict[str, float]) -> None:
+def _mark_cups(ax, cup_lines_N: dict[str, float], boxed: bool = False) -> None:
+    """A dotted line per cup, labelled at the right (``boxed``: on a white ground, over the curves)."""
+    ground = {"bbox": {"facecolor": "white", "edgecolor": "none", "alpha": 0.8, "pad": 1.0}} if boxed else {}
     for label, value in cup_lines_N.items():
         ax.axhline(value, color="0.5", lw=0.8, ls=":")
-        ax.annotate(label, (1.0, value), xycoords=("axes fraction", "data"), ha="right", va="bottom",
-                    fontsize=7, color="0.4")
+        ax.annotate(label, (0.995, value), xycoords=("axes fraction", "data"), ha="right", va="bottom",
+                    fontsize=7, color="0.3", zorder=5, **ground)
 
 
 def _finish_mvf_axes(ax, title: str, cup_lines_N: dict[str, float], legend_size: int) -> None:
@@ -153,7 +155,7 @@ def plot_contact_band(band: "ContactBand", path: str | Path, title: str = "") ->
     if band.cannot_hold.any():
         ax.plot(t[band.cannot_hold], np.full(int(band.cannot_hold.sum()), 1.0), "|", color="tab:red", ms=8,
                 transform=ax.get_xaxis_transform(), label="a model cannot hold")
-    _mark_cups(ax, band.cup_limits_N)
+    _mark_cups(ax, band.cup_limits_N, boxed=True)
     ax.set_xlabel("time [s]")
     ax.set_ylabel("minimum vacuum force per cup [N]")
     ax.set_xlim(t[0], t[-1])
