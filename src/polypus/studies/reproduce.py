@@ -155,7 +155,7 @@ class ContactBand:
 
     @property
     def label(self) -> str:
-        return f"{self.scenario}, mu = {self.mu:g}"
+        return f"{self.scenario}, mu = {float(self.mu)}"
 
 
 def _over_models(pick, curves: dict[str, np.ndarray]) -> np.ndarray:
@@ -211,7 +211,7 @@ def contact_comparison(out_dir: str | Path | None = None, dt_s: float = 0.01,
 
 def contact_figure_stem(band: ContactBand) -> str:
     """``contact_paper-sphere-3L_mu1.0``: the file stem of a case's figure."""
-    return f"contact_{band.scenario}_mu{band.mu:g}"
+    return f"contact_{band.scenario}_mu{float(band.mu)}"
 
 
 def write_contact_figures(bands: list[ContactBand], out_dir: str | Path) -> list[tuple[str, Path]]:

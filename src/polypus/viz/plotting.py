@@ -53,12 +53,14 @@ def _theta_deg(result: ScenarioResult) -> np.ndarray:
 
 
 def _mark_cups(ax, cup_lines_N: dict[str, float], boxed: bool = False) -> None:
-    """A dotted line per cup, labelled at the right (``boxed``: on a white ground, over the curves)."""
+    """A dotted line per cup, labelled at the right (``boxed``: at the left, on a white ground over the
+    curves, clear of the markers at the last step)."""
     ground = {"bbox": {"facecolor": "white", "edgecolor": "none", "alpha": 0.8, "pad": 1.0}} if boxed else {}
+    x, ha = (0.005, "left") if boxed else (1.0, "right")
     for label, value in cup_lines_N.items():
         ax.axhline(value, color="0.5", lw=0.8, ls=":")
-        ax.annotate(label, (0.995, value), xycoords=("axes fraction", "data"), ha="right", va="bottom",
-                    fontsize=7, color="0.3", zorder=5, **ground)
+        ax.annotate(label, (x, value), xycoords=("axes fraction", "data"), ha=ha, va="bottom",
+                    fontsize=7, color="0.3" if boxed else "0.4", zorder=5, **ground)
 
 
 def _finish_mvf_axes(ax, title: str, cup_lines_N: dict[str, float], legend_size: int) -> None:
