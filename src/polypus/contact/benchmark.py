@@ -62,11 +62,14 @@ def contact_benchmark(steps: int = 200, reference_steps: int = 20,
 
 
 def format_speed(rows: list[dict]) -> str:
-    """:func:`contact_benchmark`'s rows, one line each: us/step, the reference's, and their ratio."""
+    """:func:`contact_benchmark`'s rows, one line each: us/step, the reference's, and their ratio (and, for
+    the stable rows of ``benchmarks/bench_contact.py``, their largest difference and the steps not proved)."""
     lines = []
     for r in rows:
         ref = "-" if r["reference_us_per_step"] is None else f"{r['reference_us_per_step']:9.0f}"
         ratio = "-" if r["ratio"] is None else f"{r['ratio']:6.1f}x"
+        extra = ("" if "max_rel_diff" not in r else f"  max rel diff {r['max_rel_diff']:.1e}, not proved "
+                 f"{r['not_proved_fast']} (reference {r['not_proved_reference']})")
         lines.append(f"{r['grasp']:22s} {r['model']:10s} {r['us_per_step']:10.0f} us/step   reference {ref} "
-                     f"us/step  {ratio}")
+                     f"us/step  {ratio}" + extra)
     return "\n".join(lines)
