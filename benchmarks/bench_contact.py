@@ -15,7 +15,7 @@ import time
 import numpy as np
 
 from polypus.contact import solve_stable
-from polypus.contact.benchmark import contact_benchmark
+from polypus.contact.benchmark import contact_benchmark, format_speed
 from polypus.contact.validation import prepared_case, validation_table
 
 STABLE_CASES = (("paper-trapezoid-T0.6", None), ("paper-sphere-3L", 1.0))
@@ -58,13 +58,7 @@ def main() -> None:
     if args.json:
         print(json.dumps({"speed": speed, "stable": stable, "validation": table}, indent=1))
         return
-    for r in speed + stable:
-        ref = "-" if r["reference_us_per_step"] is None else f"{r['reference_us_per_step']:9.0f}"
-        ratio = "-" if r["ratio"] is None else f"{r['ratio']:6.1f}x"
-        extra = ("" if "max_rel_diff" not in r else f"  max rel diff {r['max_rel_diff']:.1e}, not proved "
-                 f"{r['not_proved_fast']} (reference {r['not_proved_reference']})")
-        print(f"{r['grasp']:22s} {r['model']:10s} {r['us_per_step']:10.0f} us/step   reference {ref} us/step  {ratio}"
-              + extra)
+    print(format_speed(speed + stable))
     if table:
         fmt = lambda v: "-" if v is None else f"{v:.2f}"  # noqa: E731
         for r in table:
