@@ -37,48 +37,64 @@ class _Batch:
 
 
 def prepare_batch(geoms: list[ReducedGeometry], wrenches: list[np.ndarray]) -> _Batch:
-    """Project every wrench on its grasp's row space and normalise it."""
+    """Project every wrench on its grasp's row space and normalise it (all grasps at once).
+
+    Grasp g's steps ``w`` have coordinates ``w @ U_g`` in its orthonormal basis; the first ``m_g`` of
+    them are the reduced wrench ``b``, the rest (nonzero only for a rank-deficient grasp) must vanish.
+    """
     K = geoms[0].K
-    geo, b_all, bn_all, pre_all = [], [], [], []
-    for g, (rg, w) in enumerate(zip(geoms, wrenches)):
-        coords = w @ rg.U  # coordinates in the orthonormal basis U
-        b = np.zeros_like(coords)
-        b[:, : rg.m] = coords[:, : rg.m]
-        bnorm = np.linalg.norm(b, axis=1)
-        outside = np.linalg.norm(coords[:, rg.m :], axis=1)
-        wnorm = np.linalg.norm(w, axis=1)
-        pre = np.full(len(w), -1, dtype=np.int64)
-        pre[wnorm == 0.0] = ZERO
-        # Rows dropped from a rank-deficient A must be matched by the wrench.
-        pre[outside > CONSISTENCY_RTOL * np.maximum(wnorm, 1e-300)] = INCONSISTENT
-        safe = np.where(bnorm > 0, bnorm, 1.0)
-        b_all.append(b / safe[:, None])
-        bn_all.append(bnorm)
-        pre_all.append(pre)
-        geo.append(np.full(len(w), g, dtype=np.int64))
+    counts = np.array([len(w) for w in wrenches], dtype=np.int64)
+    geo = np.repeat(np.arange(len(geoms), dtype=np.int64), counts)
+    m = np.array([g.m for g in geoms], dtype=np.int64)
+    U = np.stack([g.U for g in geoms])
+    if len(set(counts.tolist())) == 1:  # equal step counts (a search): one stacked product
+        W = np.stack(wrenches)
+        coords = (W @ U).reshape(-1, 6)
+        W = W.reshape(-1, 6)
+    else:
+        W = np.concatenate(wrenches)
+        coords = np.concatenate([w @ g.U for g, w in zip(geoms, wrenches)])
+    kept = np.arange(6) < m[geo][:, None]  # (N, 6): the coordinates in the row space
+    b = np.where(kept, coords, 0.0)
+    bnorm = np.linalg.norm(b, axis=1)
+    outside = np.linalg.norm(np.where(kept, 0.0, coords), axis=1)
+    wnorm = np.linalg.norm(W, axis=1)
+    pre = np.full(len(W), -1, dtype=np.int64)
+    pre[wnorm == 0.0] = ZERO
+    # Rows dropped from a rank-deficient A must be matched by the wrench.
+    pre[outside > CONSISTENCY_RTOL * np.maximum(wnorm, 1e-300)] = INCONSISTENT
+    safe = np.where(bnorm > 0, bnorm, 1.0)
+    # C-contiguous stacks whatever the layout of the grasps' arrays (a batched reduction leaves P_min
+    # transposed): every other layout is one more compilation of the drivers.
     return _Batch(
         geoms,
-        np.stack([g.A for g in geoms]),
-        np.array([g.m for g in geoms], dtype=np.int64),
-        np.stack([g.P_min for g in geoms]),
-        np.stack([g.s_hat for g in geoms]),
-        np.stack([g.y_hat for g in geoms]),
-        np.concatenate(geo),
-        np.ascontiguousarray(np.concatenate(b_all)),
-        np.concatenate(bn_all),
-        np.concatenate(pre_all),
+        _stack(g.A for g in geoms),
+        m,
+        _stack(g.P_min for g in geoms),
+        _stack(g.s_hat for g in geoms),
+        _stack(g.y_hat for g in geoms),
+        geo,
+        np.ascontiguousarray(b / safe[:, None]),
+        bnorm,
+        pre,
         K,
     )
 
 
+def _stack(arrays) -> np.ndarray:
+    return np.ascontiguousarray(np.stack(list(arrays)))
+
+
 def _chunk_bounds(geo: np.ndarray, threads: int, min_chunk: int = 256) -> np.ndarray:
-    """Split the steps into contiguous chunks, never across two grasps."""
+    """Split the steps into ``threads`` contiguous chunks of at least ``min_chunk`` steps.
+
+    A chunk may span several grasps: the driver starts each grasp cold (the
+    warm paths need a previous step of the same grasp), so the chunks give the
+    same answers as chunks cut at every grasp, without a thread task per grasp.
+    """
     N = len(geo)
     length = max(min_chunk, -(-N // max(threads, 1)))
-    cuts = set(range(0, N, length))
-    cuts.update(np.flatnonzero(np.diff(geo)) + 1)
-    cuts.add(N)
-    return np.array(sorted(cuts), dtype=np.int64)
+    return np.array(sorted(set(range(0, N, length)) | {N}), dtype=np.int64)
 
 
 def _steps(batch: _Batch) -> Steps:
@@ -136,29 +152,43 @@ def _run_cold(batch: _Batch, steps: Steps, threads: int, out: Results) -> None:
         out.path[f] = QR_REDONE
 
 
-def _to_solution(rg: ReducedGeometry, X, bnorm, status, wrench) -> MVFSolution:
-    """Undo the scalings; re-solve the rare failed steps with Clarabel."""
-    K, mu = rg.K, rg.mu
+def _to_solutions(batch: _Batch, X: np.ndarray, status: np.ndarray, wrenches: list[np.ndarray]
+                  ) -> list[MVFSolution]:
+    """Undo the scalings of every step at once, split by grasp; re-solve the rare failed steps with Clarabel."""
+    geoms = batch.geoms
+    mu = np.array([g.mu for g in geoms])[batch.geo]
     names = STATUS_NAMES[status]
     feasible = (status == OPTIMAL) | (status == OPTIMAL_INACC) | (status == ZERO)
-    X = X * bnorm[:, None]
+    X = X * batch.bnorm[:, None]
     X[~feasible] = np.nan
     X[status == ZERO] = 0.0
     mvf = np.where(feasible, np.maximum(X[:, 0], 0.0), np.inf)
-    normal = X[:, 1::3] / mu
+    normal = X[:, 1::3] / mu[:, None]
     tangential = np.stack([X[:, 2::3], X[:, 3::3]], axis=-1)
-    failed = np.flatnonzero((status == MAX_ITER) | (status == NUMERICAL))
-    if failed.size:
-        # Always check every step: a failure is solved again, never guessed.
-        names = names.astype(object)
-        ref = solve_mvf_clarabel(rg.p_G, rg.n_G, rg.mu, wrench[failed])
-        mvf[failed], feasible[failed] = ref.mvf_N, ref.feasible
-        normal[failed], tangential[failed] = ref.normal_N, ref.tangential_N
-        names[failed] = [f"{s} (clarabel fallback)" for s in ref.status]
-        names = names.astype(str)
-        mvf = np.where(feasible, mvf, np.inf)
-    at_limit, at_zero = classify_contacts(mvf, normal, tangential, mu)
-    return MVFSolution(mvf, feasible, normal, tangential, at_limit, at_zero, names)
+    at_limit, at_zero = classify_contacts(mvf, normal, tangential, mu[:, None])
+    out, start = [], 0
+    for rg, w in zip(geoms, wrenches):
+        sl = slice(start, start + len(w))
+        start += len(w)
+        sol = MVFSolution(mvf[sl], feasible[sl], normal[sl], tangential[sl], at_limit[sl], at_zero[sl], names[sl])
+        failed = np.flatnonzero((status[sl] == MAX_ITER) | (status[sl] == NUMERICAL))
+        out.append(_clarabel_fallback(rg, sol, failed, w) if failed.size else sol)
+    return out
+
+
+def _clarabel_fallback(rg: ReducedGeometry, sol: MVFSolution, failed: np.ndarray, wrench: np.ndarray
+                       ) -> MVFSolution:
+    """``sol`` with its steps ``failed`` solved again by Clarabel: a failure is solved again, never guessed."""
+    mvf, feasible = sol.mvf_N.copy(), sol.feasible.copy()
+    normal, tangential = sol.normal_N.copy(), sol.tangential_N.copy()
+    names = sol.status.astype(object)
+    ref = solve_mvf_clarabel(rg.p_G, rg.n_G, rg.mu, wrench[failed])
+    mvf[failed], feasible[failed] = ref.mvf_N, ref.feasible
+    normal[failed], tangential[failed] = ref.normal_N, ref.tangential_N
+    names[failed] = [f"{s} (clarabel fallback)" for s in ref.status]
+    mvf = np.where(feasible, mvf, np.inf)
+    at_limit, at_zero = classify_contacts(mvf, normal, tangential, rg.mu)
+    return MVFSolution(mvf, feasible, normal, tangential, at_limit, at_zero, names.astype(str))
 
 
 def default_threads() -> int:
@@ -208,12 +238,7 @@ def solve_mvf_fast_many(
     geoms = reduce_geometry_many(p_G, n_G, mus)
     batch = prepare_batch(geoms, wrenches)
     X, _, status, _, _ = run_kernels(batch, threads or default_threads(), warm)
-    out, start = [], 0
-    for rg, w in zip(geoms, wrenches):
-        sl = slice(start, start + len(w))
-        out.append(_to_solution(rg, X[sl], batch.bnorm[sl], status[sl], w))
-        start += len(w)
-    return out
+    return _to_solutions(batch, X, status, wrenches)
 
 
 def solve_mvf_fast(
