@@ -3,7 +3,8 @@
 import numpy as np
 import pytest
 
-from polypus.geometry.bodies import PolygonPrism, Sphere, box, polygon_area_moments, trapezoid_prism
+from polypus.geometry.bodies import (PolygonPrism, Sphere, box, polygon_area_moments, prism_closest_numpy,
+                                     trapezoid_prism)
 
 
 def test_box_inertia_matches_the_textbook(paper_box):
@@ -64,3 +65,29 @@ def test_bad_mass_is_rejected_with_its_name(bad):
         box((0.1, 0.1, 0.1), **bad)
     with pytest.raises(ValueError, match="mass_kg must be > 0"):
         Sphere(0.1, **bad)
+
+
+@pytest.mark.parametrize("vertices_mm", [
+    [[0, 0], [680, 0], [680, 680], [340, 680], [340, 1360], [0, 1360]],  # the warehouse L (non-convex)
+    [[-405, 0], [405, 0], [25, 380], [-25, 380]],  # the paper's trapezoid
+    [[0, 0], [300, 0], [300, 250]],  # a triangle
+])
+def test_compiled_prism_query_is_the_numpy_query_bit_for_bit(vertices_mm):
+    """The compiled surface query (the closure's hot loop) against its NumPy reference: points near and
+    far, inside and outside, beyond the caps and on the rims, exactly on edges, vertices and caps."""
+    prism = PolygonPrism(np.asarray(vertices_mm) * 1e-3, 0.68, 5.0)
+    v, half = prism.vertices_xy_m, 0.34
+    rng = np.random.default_rng(1)
+    span = np.abs(v).max() * 1.5
+    pts = [rng.uniform([-span, -span, -2 * half], [span, span, 2 * half], size=(20_000, 3))]
+    t = rng.uniform(0, 1, size=(2_000, 1))
+    e = rng.integers(0, len(v), 2_000)
+    on_edges = v[e] + t * (np.roll(v, -1, axis=0)[e] - v[e])
+    z = rng.choice([-half, half, 0.0, 0.1, -0.5], size=(2_000, 1))
+    pts += [np.column_stack([on_edges, z]), np.column_stack([v, np.full(len(v), half)])]
+    pts += [np.column_stack([on_edges + rng.normal(scale=1e-9, size=on_edges.shape), z])]
+    pts = np.vstack(pts)
+    fast = prism.closest_point(pts)
+    ref = prism_closest_numpy(pts, v, half)
+    for a, b in zip(fast, ref):
+        assert np.array_equal(a, b)

@@ -15,6 +15,7 @@ from typing import Protocol
 import numpy as np
 
 from ..exceptions import InputError
+from .prism_kernel import prism_closest
 
 
 class Body(Protocol):
@@ -164,35 +165,46 @@ class PolygonPrism:
         )
 
     def closest_point(self, points_G: np.ndarray):
+        """Closest surface points, outward normals, signed distances: the compiled query
+        (:mod:`.prism_kernel`), bit for bit :func:`prism_closest_numpy`."""
         p = np.atleast_2d(np.asarray(points_G, dtype=float))
-        half = self.thickness_m / 2.0
-        q2, n2, d2, inside = _closest_on_polygon(p[:, :2], self.vertices_xy_m)
-        z = p[:, 2]
-        dz = np.abs(z) - half  # > 0 beyond the caps
-        sign_z = np.where(z >= 0, 1.0, -1.0)
-        zc = np.clip(z, -half, half)
-        q = np.column_stack([q2, zc])
-        n = np.column_stack([n2, np.zeros(len(p))])
-        sd = d2.copy()
+        return prism_closest(p, self.vertices_xy_m, self.thickness_m / 2.0)
 
-        # Inside the polygon and beyond a cap: the cap is closest.
-        cap = inside & (dz > 0)
-        q[cap] = np.column_stack([p[cap, :2], sign_z[cap] * half])
-        n[cap] = np.column_stack([np.zeros((cap.sum(), 2)), sign_z[cap]])
-        sd[cap] = dz[cap]
-        # Inside the solid: the nearer of the side wall and the cap.
-        solid = inside & (dz <= 0)
-        to_cap = solid & (-dz < d2)
-        sd[solid] = -np.minimum(d2[solid], -dz[solid])
-        q[to_cap] = np.column_stack([p[to_cap, :2], sign_z[to_cap] * half])
-        n[to_cap] = np.column_stack([np.zeros((to_cap.sum(), 2)), sign_z[to_cap]])
-        # Outside the polygon and beyond a cap: the rim of the cap.
-        rim = ~inside & (dz > 0)
-        q[rim, 2] = sign_z[rim] * half
-        diff = p[rim] - q[rim]
-        sd[rim] = np.linalg.norm(diff, axis=1)
-        n[rim] = diff / sd[rim, None]
-        return q, n, sd
+
+def prism_closest_numpy(p: np.ndarray, vertices_xy: np.ndarray, half_m: float):
+    """The surface query of a prism (polygon ``vertices_xy`` extruded over ``|z| <= half_m``) in NumPy.
+
+    The reference of the compiled query: the closest point of the side wall
+    (:func:`_closest_on_polygon`), replaced by the cap's where a cap is nearer.
+    """
+    half = half_m
+    q2, n2, d2, inside = _closest_on_polygon(p[:, :2], vertices_xy)
+    z = p[:, 2]
+    dz = np.abs(z) - half  # > 0 beyond the caps
+    sign_z = np.where(z >= 0, 1.0, -1.0)
+    zc = np.clip(z, -half, half)
+    q = np.column_stack([q2, zc])
+    n = np.column_stack([n2, np.zeros(len(p))])
+    sd = d2.copy()
+
+    # Inside the polygon and beyond a cap: the cap is closest.
+    cap = inside & (dz > 0)
+    q[cap] = np.column_stack([p[cap, :2], sign_z[cap] * half])
+    n[cap] = np.column_stack([np.zeros((cap.sum(), 2)), sign_z[cap]])
+    sd[cap] = dz[cap]
+    # Inside the solid: the nearer of the side wall and the cap.
+    solid = inside & (dz <= 0)
+    to_cap = solid & (-dz < d2)
+    sd[solid] = -np.minimum(d2[solid], -dz[solid])
+    q[to_cap] = np.column_stack([p[to_cap, :2], sign_z[to_cap] * half])
+    n[to_cap] = np.column_stack([np.zeros((to_cap.sum(), 2)), sign_z[to_cap]])
+    # Outside the polygon and beyond a cap: the rim of the cap.
+    rim = ~inside & (dz > 0)
+    q[rim, 2] = sign_z[rim] * half
+    diff = p[rim] - q[rim]
+    sd[rim] = np.linalg.norm(diff, axis=1)
+    n[rim] = diff / sd[rim, None]
+    return q, n, sd
 
 
 def box(size_m: tuple[float, float, float], mass_kg: float) -> PolygonPrism:
