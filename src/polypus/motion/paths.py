@@ -205,7 +205,7 @@ def _rotate(state: PathState, seg: Rotation, q: np.ndarray, dq: np.ndarray,
     the single rotation's rates exactly (the rest-to-rest chain).
     """
     e, c = seg.axis, seg.point_m
-    Rk = np.stack([rotation_about(e, th) for th in q])
+    Rk = rotation_about(e, q)  # (S, 3, 3), the same arithmetic as one angle at a time
 
     def turn(x: np.ndarray) -> np.ndarray:
         return np.einsum("sij,sj->si", Rk, x)

@@ -88,17 +88,22 @@ def sample_placements(surface: Surface, gripper: Gripper, n: int, rng, forbid: s
         length = np.linalg.norm(b - a, axis=1)
         pick = rng.choice(len(usable), size=n_edge, p=length / length.sum())
         reach = gripper.palm_side_m / 2 + gripper.n_phalanxes * gripper.phalanx_length_m
-        for k in pick:
-            e = usable[k]
-            sides = [s for s in (0, 1) if edge_ok[e, s]]
-            side = sides[rng.integers(len(sides))]
-            t_id = surface.edge_triangles[e, side]
-            n_f = normals[t_id]
-            along = (b[k] - a[k]) / length[k]
-            inward = np.cross(n_f, along)
-            if inward @ (np.asarray(mesh.triangles_center)[t_id] - a[k]) < 0:
-                inward = -inward
-            foot = a[k] + rng.random() * (b[k] - a[k])
-            distance = gripper.palm_side_m / 2 + rng.random() * (reach - gripper.palm_side_m / 2)
-            out.append(Placement(foot + distance * inward, -inward, int(surface.face_of_triangle[t_id]), "edge"))
+        # The random numbers drawn in the order of one placement at a time (the side, the foot, the
+        # distance), the geometry then for all of them at once.
+        side, r_foot, r_reach = np.zeros(n_edge, dtype=int), np.zeros(n_edge), np.zeros(n_edge)
+        for i, k in enumerate(pick):
+            sides = [s for s in (0, 1) if edge_ok[usable[k], s]]
+            side[i] = sides[rng.integers(len(sides))]
+            r_foot[i], r_reach[i] = rng.random(), rng.random()
+        t_id = surface.edge_triangles[usable[pick], side]
+        a, b, length = a[pick], b[pick], length[pick]
+        along = (b - a) / length[:, None]
+        inward = np.cross(normals[t_id], along)
+        centres = np.asarray(mesh.triangles_center)[t_id]
+        inward[((centres - a) * inward).sum(axis=1) < 0] *= -1.0
+        foot = a + r_foot[:, None] * (b - a)
+        distance = gripper.palm_side_m / 2 + r_reach * (reach - gripper.palm_side_m / 2)
+        points = foot + distance[:, None] * inward
+        out += [Placement(points[i], -inward[i], int(surface.face_of_triangle[t_id[i]]), "edge")
+                for i in range(n_edge)]
     return out

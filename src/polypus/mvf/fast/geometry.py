@@ -134,9 +134,9 @@ def reduce_geometry_many(p_G: np.ndarray, n_G: np.ndarray, mu) -> list[ReducedGe
         y_hat = np.linalg.solve(G, A[:, :, 0:1])[:, :, 0]  # G y = A c with c = e_0
         s_hat = -(A.transpose(0, 2, 1) @ y_hat[:, :, None])[:, :, 0]
         s_hat[:, 0] += 1.0
+        s_hat = shift_into_cone_many(s_hat, K)
         for i, b in enumerate(full):
-            out[b] = ReducedGeometry(A[i], 6, Uf[i], P_min[i], shift_into_cone(s_hat[i], K), y_hat[i], K,
-                                     float(mus[b]), p_G[b], n_G[b])
+            out[b] = ReducedGeometry(A[i], 6, Uf[i], P_min[i], s_hat[i], y_hat[i], K, float(mus[b]), p_G[b], n_G[b])
     for b in np.flatnonzero(rank != 6):
         out[b] = reduce_geometry(p_G[b], n_G[b], mus[b])
     return out
@@ -153,4 +153,18 @@ def shift_into_cone(v: np.ndarray, K: int) -> np.ndarray:
     out = v.copy()
     out[0] += 1.0 + alpha
     out[1::3] += 1.0 + alpha
+    return out
+
+
+def shift_into_cone_many(V: np.ndarray, K: int) -> np.ndarray:
+    """:func:`shift_into_cone` of every row of ``V`` (B, 1 + 3K), the same operations row by row."""
+    alpha = -V[:, 0]
+    blocks = V[:, 1:].reshape(len(V), K, 3)
+    if K:
+        alpha = np.maximum(alpha, np.max(np.linalg.norm(blocks[:, :, 1:], axis=2) - blocks[:, :, 0], axis=1))
+    out = V.copy()
+    rows = np.flatnonzero(alpha >= 0)  # the others are strictly interior already: left as they are
+    shift = (1.0 + alpha[rows])[:, None]
+    out[rows, 0:1] += shift
+    out[rows, 1::3] += shift
     return out
