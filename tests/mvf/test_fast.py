@@ -467,3 +467,27 @@ def test_reduce_geometry_many_matches_one_grasp_at_a_time():
         assert g.m == one.m and g.K == one.K
         for name in ("A", "U", "P_min", "s_hat", "y_hat"):
             np.testing.assert_allclose(getattr(g, name), getattr(one, name), rtol=0, atol=1e-12, err_msg=name)
+
+
+def test_reduced_geometries_of_recent_grasps_are_reused_and_unchanged():
+    """The cache of reduced grasps gives the reduction afresh to the last bit, keeps its own copy of the
+    cups (a caller changing its arrays later changes nothing) and stays bounded."""
+    from polypus.mvf.fast import geometry
+
+    rng = np.random.default_rng(3)
+    p = rng.normal(scale=0.1, size=(5, 6, 3))
+    n = rng.normal(size=(5, 6, 3))
+    n /= np.linalg.norm(n, axis=2, keepdims=True)
+    first = geometry.reduce_geometry_many(p, n, 0.5)
+    geometry._RECENT.clear()
+    fresh = geometry.reduce_geometry_many(p, n, 0.5)
+    again = geometry.reduce_geometry_many(p, n, 0.5)
+    assert all(a is b for a, b in zip(fresh, again))
+    for a, b in zip(first, fresh):
+        for f in ("A", "U", "P_min", "s_hat", "y_hat", "p_G", "n_G"):
+            assert np.array_equal(getattr(a, f), getattr(b, f))
+    p[:] = 0.0
+    assert not np.array_equal(again[0].p_G, p[0])
+    many = rng.normal(size=(geometry.RECENT_GRASPS + 10, 2, 3))
+    geometry.reduce_geometry_many(many, many / np.linalg.norm(many, axis=2, keepdims=True), 0.5)
+    assert len(geometry._RECENT) <= geometry.RECENT_GRASPS

@@ -22,6 +22,19 @@ def rotation_about(axis: np.ndarray, angle_rad: float | np.ndarray) -> np.ndarra
     return np.eye(3) + np.sin(angle) * K + (1 - np.cos(angle)) * (K @ K)
 
 
+def cross3(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Cross products of 3-vectors along the last axis (broadcast): :func:`numpy.cross`'s arithmetic.
+
+    ``(a1 b2 - a2 b1, a2 b0 - a0 b2, a0 b1 - a1 b0)``, the same products and
+    differences as NumPy's, so bit for bit its result, without its axis
+    handling (tens of microseconds a call, most of a small product's time).
+    """
+    a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
+    a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
+    b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]
+    return np.stack([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0], axis=-1)
+
+
 def homogeneous(R: np.ndarray, p: np.ndarray) -> np.ndarray:
     """4x4 homogeneous transform from a rotation and a translation."""
     T = np.eye(4)

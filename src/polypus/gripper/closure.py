@@ -26,6 +26,7 @@ import numpy as np
 
 from ..exceptions import InputError
 from ..geometry.bodies import Body
+from ..geometry.rotations import cross3
 from .chains import LIP_POINTS, Chains, ClosureSettings, Contacts, lip_offsets, press_palms
 from .model import Gripper
 
@@ -141,7 +142,7 @@ def palm_poses_on_surface(body: Body, points_G: np.ndarray, finger_axes_G: np.nd
     norm = np.linalg.norm(x, axis=1)
     ok = norm >= 1e-9
     x = x / np.where(ok, norm, 1.0)[:, None]
-    R = np.stack([x, n, np.cross(x, n)], axis=2)
+    R = np.stack([x, n, cross3(x, n)], axis=2)
     return R, q + standoff_m * n, ok
 
 

@@ -54,7 +54,7 @@ import numpy as np
 
 from ..defaults import GRAVITY_WORLD_M_S2
 from ..exceptions import InputError
-from ..geometry.rotations import rotation_about
+from ..geometry.rotations import cross3, rotation_about
 from .kinematics import Kinematics, time_grid
 from .laws import MotionLaw, PaperLaw
 
@@ -217,10 +217,10 @@ def _rotate(state: PathState, seg: Rotation, q: np.ndarray, dq: np.ndarray,
     return PathState(
         R_world_object=Rk @ state.R_world_object,
         p_m=p,
-        v_m_s=np.cross(w, r) + v_before,
-        a_m_s2=turn(state.a_m_s2) + np.cross(al, r) + np.cross(w, np.cross(w, r)) + 2 * np.cross(w, v_before),
+        v_m_s=cross3(w, r) + v_before,
+        a_m_s2=turn(state.a_m_s2) + cross3(al, r) + cross3(w, cross3(w, r)) + 2 * cross3(w, v_before),
         omega_rad_s=w + omega_before,
-        alpha_rad_s2=al + np.cross(w, omega_before) + turn(state.alpha_rad_s2),
+        alpha_rad_s2=al + cross3(w, omega_before) + turn(state.alpha_rad_s2),
         theta_rad=state.theta_rad + q,
     )
 

@@ -7,7 +7,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..defaults import GRAVITY_WORLD_M_S2
-from ..geometry.rotations import rotation_about
+from ..geometry.rotations import cross3, rotation_about
 from .kinematics import Kinematics, time_grid
 from .laws import PiecewiseConstantAcceleration
 
@@ -51,7 +51,7 @@ def rotation_about_pivot(
     omega_G = np.outer(omega, e)
     alpha_G = np.outer(alpha, e)
     r_CG = -np.asarray(pivot_G, dtype=float)  # G - C in the object frame
-    a_G = np.cross(alpha_G, r_CG) + np.cross(omega_G, np.cross(omega_G, r_CG))
+    a_G = cross3(alpha_G, r_CG) + cross3(omega_G, cross3(omega_G, r_CG))
     g_G = np.einsum("sji,j->si", R, gravity_world)  # R^T g
     return Kinematics(t_s, side, theta, R, omega_G, alpha_G, a_G, g_G)
 

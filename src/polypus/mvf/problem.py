@@ -28,6 +28,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..defaults import BINDING_RTOL
+from ..geometry.rotations import cross3
 
 #: Relative singular value under which the equilibrium matrix is taken as exactly rank deficient.
 RANK_RTOL = 1e-10
@@ -66,8 +67,20 @@ def required_wrench(
     omega_G, alpha_G = np.atleast_2d(omega_G), np.atleast_2d(alpha_G)
     force = mass_kg * (a_G - g_G)
     I_omega = omega_G @ inertia_G.T
-    moment = alpha_G @ inertia_G.T + np.cross(omega_G, I_omega)
+    moment = alpha_G @ inertia_G.T + cross3(omega_G, I_omega)
     return np.hstack([force, moment])
+
+
+def row_norms(x: np.ndarray) -> np.ndarray:
+    """Euclidean norms along the last axis: ``np.linalg.norm(x, axis=-1)`` bit for bit, faster.
+
+    The squares summed left to right, as NumPy's reduction sums a short axis,
+    without its reduction machinery (most of its time on a (S, K, 2) array).
+    """
+    total = x[..., 0] * x[..., 0]
+    for j in range(1, x.shape[-1]):
+        total = total + x[..., j] * x[..., j]
+    return np.sqrt(total)
 
 
 def tangent_basis(n_G: np.ndarray) -> np.ndarray:
@@ -86,9 +99,9 @@ def tangent_basis(n_G: np.ndarray) -> np.ndarray:
     n_G = np.atleast_2d(n_G)
     # Cross with the world axis least aligned with n: never degenerate.
     helper = np.eye(3)[np.argmin(np.abs(n_G), axis=1)]
-    u = np.cross(helper, n_G)
+    u = cross3(helper, n_G)
     u /= np.linalg.norm(u, axis=1, keepdims=True)
-    v = np.cross(n_G, u)
+    v = cross3(n_G, u)
     return np.stack([u, v], axis=1)
 
 
@@ -113,9 +126,9 @@ def equilibrium_matrix(p_G: np.ndarray, n_G: np.ndarray) -> np.ndarray:
     directions = np.stack([-n_G, uv[:, 0], uv[:, 1]], axis=1)  # (K, 3, 3)
     A = np.zeros((6, 1 + 3 * K))
     A[:3, 0] = n_G.sum(axis=0)
-    A[3:, 0] = np.cross(p_G, n_G).sum(axis=0)
+    A[3:, 0] = cross3(p_G, n_G).sum(axis=0)
     A[:3, 1:] = directions.reshape(3 * K, 3).T
-    A[3:, 1:] = np.cross(p_G[:, None, :], directions).reshape(3 * K, 3).T
+    A[3:, 1:] = cross3(p_G[:, None, :], directions).reshape(3 * K, 3).T
     return A
 
 
@@ -138,9 +151,22 @@ def conditioning(p_G: np.ndarray, n_G: np.ndarray, rank_rtol: float = RANK_RTOL)
     float
         In (0, 1]; 0 for a grasp without cups.
     """
-    p_G, n_G = np.atleast_2d(p_G), np.atleast_2d(n_G)
+    p_G, n_G = np.atleast_2d(np.asarray(p_G, dtype=float)), np.atleast_2d(np.asarray(n_G, dtype=float))
     if len(p_G) == 0:
         return 0.0
+    key = (p_G.shape, p_G.tobytes(), n_G.tobytes(), float(rank_rtol))
+    if key not in _CONDITIONING:
+        if len(_CONDITIONING) >= 64:  # a sweep's grasps: a few; keep the latest
+            del _CONDITIONING[next(iter(_CONDITIONING))]
+        _CONDITIONING[key] = _conditioning(p_G, n_G, rank_rtol)
+    return _CONDITIONING[key]
+
+
+#: :func:`conditioning` of the latest grasps, by the exact bytes of their cups (a sweep asks it per case).
+_CONDITIONING: dict[tuple, float] = {}
+
+
+def _conditioning(p_G: np.ndarray, n_G: np.ndarray, rank_rtol: float) -> float:
     centred = p_G - p_G.mean(axis=0)
     spread = float(np.sqrt((centred**2).sum(axis=1).mean()))
     A = equilibrium_matrix(centred, n_G)
@@ -200,7 +226,7 @@ def classify_contacts(
     """
     scale = rtol * np.maximum(1.0, np.where(np.isfinite(mvf_N), mvf_N, 1.0))[:, None]
     with np.errstate(invalid="ignore"):
-        friction = np.linalg.norm(tangential_N, axis=-1)
+        friction = row_norms(tangential_N)
         at_zero = normal_N <= scale
         at_limit = (~at_zero) & (mu * normal_N - friction <= scale)
     return at_limit, at_zero

@@ -48,8 +48,8 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_valida
 from ..cups import load_catalogue, select_cup
 from ..defaults import DEFAULT_SAFETY_FACTOR, DEFAULT_SOLVER, DEFAULT_VACUUM_KPA
 from ..exceptions import InputError, PolypusError
-from ..pipeline import Prepared, prepare, solve_prepared
-from ..scenario.build import build_body, build_grasp, build_gripper
+from ..pipeline import solve_prepared
+from .case_cache import CaseCache
 from .retime import retime
 from ..scenario.files import parse_scenario, read_scenario_toml
 
@@ -345,47 +345,22 @@ def _result_row(result) -> dict:
         "active_cups": len(s["active_cups"]),
         "steps": s["steps"],
         "curve_t_s": result.kinematics.t_s[idx].tolist(),
-        "curve_mvf_N": [float(v) if np.isfinite(v) else None for v in mvf[idx]],
+        "curve_mvf_N": _finite_or_none(mvf[idx]),
     }
 
 
-class GeometryCache:
-    """Bodies and grasps already built in a batch, reused by the cases whose overrides leave them alone.
-
-    The closure (a few milliseconds) depends on the gripper, the body's shape
-    and the grasp settings only, not on the friction, the mass or the motion,
-    which are what most sweeps vary. The cache lives as long as one batch.
-    """
-
-    def __init__(self) -> None:
-        self._bodies: dict[str, Any] = {}
-        self._grasps: dict[str, tuple] = {}
-
-    @staticmethod
-    def _key(*parts) -> str:
-        return json.dumps([p.model_dump(mode="json") if isinstance(p, BaseModel) else p for p in parts],
-                          sort_keys=True)
-
-    def prepare(self, scenario) -> Prepared:
-        """:func:`polypus.pipeline.prepare` with the body and the grasp reused where they are the same."""
-        body_key = self._key(scenario.body)
-        if body_key not in self._bodies:
-            self._bodies[body_key] = build_body(scenario)
-        body = self._bodies[body_key]
-        shape = scenario.body.model_dump(mode="json", exclude={"mass_kg", "density_kg_m3"})
-        grasp_key = self._key(scenario.gripper, shape, scenario.grasp)
-        if grasp_key not in self._grasps:
-            gripper = build_gripper(scenario)
-            self._grasps[grasp_key] = (gripper, build_grasp(scenario, gripper, body))
-        gripper, grasp = self._grasps[grasp_key]
-        return prepare(scenario, gripper=gripper, body=body, grasp=grasp)
+def _finite_or_none(values: np.ndarray) -> list:
+    """``values`` as Python floats, ``None`` where not finite (one conversion, not one per value)."""
+    out = values.tolist()
+    finite = np.isfinite(values)
+    return out if finite.all() else [v if f else None for v, f in zip(out, finite.tolist())]
 
 
-def solve_case(case: Case, solver: str, cache: GeometryCache | None = None):
+def solve_case(case: Case, solver: str, cache: CaseCache | None = None):
     """Validate and solve one case; the :class:`ScenarioResult` or the reason it failed."""
     try:
         scenario = parse_scenario(case.data, f"case {case.index}")
-        return solve_prepared((cache or GeometryCache()).prepare(scenario), solver)
+        return solve_prepared((cache or CaseCache()).prepare(scenario), solver)
     except PolypusError as exc:  # an invalid case or one that cannot hold: its reason is its row
         return str(exc)
     except Exception as exc:  # noqa: BLE001 - a case never aborts the sweep; a bug is named as one
@@ -402,7 +377,7 @@ def solve_batch(cases: list[Case], solver: str, cups: "CupChoice | None" = None)
     """
     _single_thread_numba()
     rows = []
-    cache = GeometryCache()
+    cache = CaseCache()
     for case in cases:
         t0 = time.perf_counter()
         outcome = solve_case(case, solver, cache)

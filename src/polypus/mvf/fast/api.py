@@ -9,7 +9,7 @@ import numba as nb
 import numpy as np
 
 from ..clarabel import solve_mvf_clarabel
-from ..problem import MVFSolution, classify_contacts
+from ..problem import MVFSolution, classify_contacts, row_norms
 from .constants import CONSISTENCY_RTOL, INCONSISTENT, MAX_ITER, NUMERICAL, OPTIMAL, OPTIMAL_INACC, STATUS_NAMES, ZERO
 from .drivers import CONTINUED, IPM, QR_REDONE, WARM, solve_chunk
 from .geometry import ReducedGeometry, reduce_geometry, reduce_geometry_many, shift_into_cone
@@ -56,9 +56,9 @@ def prepare_batch(geoms: list[ReducedGeometry], wrenches: list[np.ndarray]) -> _
         coords = np.concatenate([w @ g.U for g, w in zip(geoms, wrenches)])
     kept = np.arange(6) < m[geo][:, None]  # (N, 6): the coordinates in the row space
     b = np.where(kept, coords, 0.0)
-    bnorm = np.linalg.norm(b, axis=1)
-    outside = np.linalg.norm(np.where(kept, 0.0, coords), axis=1)
-    wnorm = np.linalg.norm(W, axis=1)
+    bnorm = row_norms(b)
+    outside = row_norms(np.where(kept, 0.0, coords))
+    wnorm = row_norms(W)
     pre = np.full(len(W), -1, dtype=np.int64)
     pre[wnorm == 0.0] = ZERO
     # Rows dropped from a rank-deficient A must be matched by the wrench.

@@ -97,12 +97,20 @@ def reduce_geometry(p_G: np.ndarray, n_G: np.ndarray, mu: float) -> ReducedGeome
     return ReducedGeometry(A, m, U, P_min, s_hat, y_hat, K, float(mu), p_G, n_G)
 
 
+#: Reduced geometries of the latest grasps, by the exact bytes of their cups and friction: a sweep or a
+#: retiming solves one grasp under many motions, and the reduction (an SVD, two solves, the cold
+#: start) depends on the grasp alone. A hit is the very result a new reduction would give.
+_RECENT: dict[tuple, ReducedGeometry] = {}
+RECENT_GRASPS = 64
+
+
 def reduce_geometry_many(p_G: np.ndarray, n_G: np.ndarray, mu) -> list[ReducedGeometry]:
     """:func:`reduce_geometry` for B grasps of K cups each: one batched SVD and batched solves.
 
     The grasps of full rank (m = 6) are reduced together, by the same
     factorisations as :func:`reduce_geometry` (so to rounding the same
-    values); any other goes through :func:`reduce_geometry`.
+    values); any other goes through :func:`reduce_geometry`. The grasps
+    reduced in the latest calls are taken from a small cache (``RECENT_GRASPS``).
 
     Parameters
     ----------
@@ -113,8 +121,22 @@ def reduce_geometry_many(p_G: np.ndarray, n_G: np.ndarray, mu) -> list[ReducedGe
     """
     p_G = np.asarray(p_G, dtype=float)
     n_G = np.asarray(n_G, dtype=float)
-    B, K = p_G.shape[:2]
+    B = len(p_G)
     mus = np.broadcast_to(np.asarray(mu, dtype=float), (B,))
+    keys = [(float(mus[b]), p_G[b].shape, p_G[b].tobytes(), n_G[b].tobytes()) for b in range(B)]
+    out: list = [_RECENT.get(k) for k in keys]
+    todo = np.array([b for b in range(B) if out[b] is None], dtype=int)
+    if len(todo):
+        for b, rg in zip(todo, _reduce_many(p_G[todo].copy(), n_G[todo].copy(), mus[todo])):
+            out[b] = _RECENT[keys[b]] = rg
+        for old in list(_RECENT)[:max(0, len(_RECENT) - RECENT_GRASPS)]:
+            del _RECENT[old]
+    return out
+
+
+def _reduce_many(p_G: np.ndarray, n_G: np.ndarray, mus: np.ndarray) -> list[ReducedGeometry]:
+    """The reductions of :func:`reduce_geometry_many`, computed."""
+    B, K = p_G.shape[:2]
     # The cup columns of every grasp at once: the matrix of all B K cups as one grasp, split by grasp;
     # column 0 of a grasp (Fv) is minus the sum of its cups' Fn columns.
     cups = equilibrium_matrix(p_G.reshape(-1, 3), n_G.reshape(-1, 3))[:, 1:] if B else np.zeros((6, 0))
