@@ -5,6 +5,7 @@ import pytest
 
 from polypus.geometry.bodies import (PolygonPrism, Sphere, box, polygon_area_moments, prism_closest_numpy,
                                      trapezoid_prism)
+from polypus.geometry.prism_kernel import prism_closest
 
 
 def test_box_inertia_matches_the_textbook(paper_box):
@@ -87,7 +88,7 @@ def test_compiled_prism_query_is_the_numpy_query_bit_for_bit(vertices_mm):
     pts += [np.column_stack([on_edges, z]), np.column_stack([v, np.full(len(v), half)])]
     pts += [np.column_stack([on_edges + rng.normal(scale=1e-9, size=on_edges.shape), z])]
     pts = np.vstack(pts)
-    fast = prism.closest_point(pts)
+    fast = prism_closest(pts, v, half)  # the compiled query, whatever the number of points
     ref = prism_closest_numpy(pts, v, half)
     for a, b in zip(fast, ref):
         assert np.array_equal(a, b)

@@ -115,6 +115,11 @@ def _closest_on_polygon(points_xy: np.ndarray, vertices_xy: np.ndarray):
     return q, normal, d, inside
 
 
+#: Points times polygon edges from which a prism's surface query is the compiled one (a search's
+#: closures query ~10^5 points at once, one grasp's ~300).
+COMPILED_QUERY_MIN = 20_000
+
+
 @dataclass(frozen=True)
 class PolygonPrism:
     """A homogeneous prism: a simple polygon in the x-y plane extruded along z.
@@ -166,8 +171,11 @@ class PolygonPrism:
 
     def closest_point(self, points_G: np.ndarray):
         """Closest surface points, outward normals, signed distances: the compiled query
-        (:mod:`.prism_kernel`), bit for bit :func:`prism_closest_numpy`."""
+        (:mod:`.prism_kernel`, bit for bit :func:`prism_closest_numpy`) for many points, NumPy for
+        a few (the closure of one grasp: the first ``polypus solve`` compiles nothing for it)."""
         p = np.atleast_2d(np.asarray(points_G, dtype=float))
+        if len(p) * len(self.vertices_xy_m) < COMPILED_QUERY_MIN:  # one grasp: not worth a compilation
+            return prism_closest_numpy(p, self.vertices_xy_m, self.thickness_m / 2.0)
         return prism_closest(p, self.vertices_xy_m, self.thickness_m / 2.0)
 
 

@@ -433,7 +433,8 @@ def warm_step(A, m, b, K, cls, fvact, x, y, s, ww):
     if not ok:
         if rmax > 1e-2 * TOL_FEAS:
             return -1
-    nearest_multipliers(m, b, K, cls, fvact, x, p, ww, 2)
+    # A computed attempt number, not the literal 2: numba compiled nearest_multipliers a second time for it.
+    nearest_multipliers(m, b, K, cls, fvact, x, p, ww, p - p + 2)
     forces(A, m, K, cls, fvact, x, y, ww.lam, nus)
     if certify(A, m, b, K, x, y, s):
         return p
