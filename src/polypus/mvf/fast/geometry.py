@@ -97,12 +97,20 @@ def reduce_geometry(p_G: np.ndarray, n_G: np.ndarray, mu: float) -> ReducedGeome
     return ReducedGeometry(A, m, U, P_min, s_hat, y_hat, K, float(mu), p_G, n_G)
 
 
+#: Reduced geometries of the latest grasps, by the exact bytes of their cups and friction: a sweep or a
+#: retiming solves one grasp under many motions, and the reduction (an SVD, two solves, the cold
+#: start) depends on the grasp alone. A hit is the very result a new reduction would give.
+_RECENT: dict[tuple, ReducedGeometry] = {}
+RECENT_GRASPS = 64
+
+
 def reduce_geometry_many(p_G: np.ndarray, n_G: np.ndarray, mu) -> list[ReducedGeometry]:
     """:func:`reduce_geometry` for B grasps of K cups each: one batched SVD and batched solves.
 
     The grasps of full rank (m = 6) are reduced together, by the same
     factorisations as :func:`reduce_geometry` (so to rounding the same
-    values); any other goes through :func:`reduce_geometry`.
+    values); any other goes through :func:`reduce_geometry`. The grasps
+    reduced in the latest calls are taken from a small cache (``RECENT_GRASPS``).
 
     Parameters
     ----------
@@ -113,8 +121,22 @@ def reduce_geometry_many(p_G: np.ndarray, n_G: np.ndarray, mu) -> list[ReducedGe
     """
     p_G = np.asarray(p_G, dtype=float)
     n_G = np.asarray(n_G, dtype=float)
-    B, K = p_G.shape[:2]
+    B = len(p_G)
     mus = np.broadcast_to(np.asarray(mu, dtype=float), (B,))
+    keys = [(float(mus[b]), p_G[b].shape, p_G[b].tobytes(), n_G[b].tobytes()) for b in range(B)]
+    out: list = [_RECENT.get(k) for k in keys]
+    todo = np.array([b for b in range(B) if out[b] is None], dtype=int)
+    if len(todo):
+        for b, rg in zip(todo, _reduce_many(p_G[todo].copy(), n_G[todo].copy(), mus[todo])):
+            out[b] = _RECENT[keys[b]] = rg
+        for old in list(_RECENT)[:max(0, len(_RECENT) - RECENT_GRASPS)]:
+            del _RECENT[old]
+    return out
+
+
+def _reduce_many(p_G: np.ndarray, n_G: np.ndarray, mus: np.ndarray) -> list[ReducedGeometry]:
+    """The reductions of :func:`reduce_geometry_many`, computed."""
+    B, K = p_G.shape[:2]
     # The cup columns of every grasp at once: the matrix of all B K cups as one grasp, split by grasp;
     # column 0 of a grasp (Fv) is minus the sum of its cups' Fn columns.
     cups = equilibrium_matrix(p_G.reshape(-1, 3), n_G.reshape(-1, 3))[:, 1:] if B else np.zeros((6, 0))
@@ -134,9 +156,9 @@ def reduce_geometry_many(p_G: np.ndarray, n_G: np.ndarray, mu) -> list[ReducedGe
         y_hat = np.linalg.solve(G, A[:, :, 0:1])[:, :, 0]  # G y = A c with c = e_0
         s_hat = -(A.transpose(0, 2, 1) @ y_hat[:, :, None])[:, :, 0]
         s_hat[:, 0] += 1.0
+        s_hat = shift_into_cone_many(s_hat, K)
         for i, b in enumerate(full):
-            out[b] = ReducedGeometry(A[i], 6, Uf[i], P_min[i], shift_into_cone(s_hat[i], K), y_hat[i], K,
-                                     float(mus[b]), p_G[b], n_G[b])
+            out[b] = ReducedGeometry(A[i], 6, Uf[i], P_min[i], s_hat[i], y_hat[i], K, float(mus[b]), p_G[b], n_G[b])
     for b in np.flatnonzero(rank != 6):
         out[b] = reduce_geometry(p_G[b], n_G[b], mus[b])
     return out
@@ -153,4 +175,18 @@ def shift_into_cone(v: np.ndarray, K: int) -> np.ndarray:
     out = v.copy()
     out[0] += 1.0 + alpha
     out[1::3] += 1.0 + alpha
+    return out
+
+
+def shift_into_cone_many(V: np.ndarray, K: int) -> np.ndarray:
+    """:func:`shift_into_cone` of every row of ``V`` (B, 1 + 3K), the same operations row by row."""
+    alpha = -V[:, 0]
+    blocks = V[:, 1:].reshape(len(V), K, 3)
+    if K:
+        alpha = np.maximum(alpha, np.max(np.linalg.norm(blocks[:, :, 1:], axis=2) - blocks[:, :, 0], axis=1))
+    out = V.copy()
+    rows = np.flatnonzero(alpha >= 0)  # the others are strictly interior already: left as they are
+    shift = (1.0 + alpha[rows])[:, None]
+    out[rows, 0:1] += shift
+    out[rows, 1::3] += shift
     return out
