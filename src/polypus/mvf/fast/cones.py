@@ -11,16 +11,16 @@ import math
 import numba as nb
 import numpy as np
 
-from .constants import JIT
+from .constants import KERNEL
 
 
-@nb.njit(**JIT)
+@nb.njit(**KERNEL)
 def _soc_margin(a0, a1, a2):
     """``a0 - ||(a1, a2)||``: >= 0 inside the Lorentz cone."""
     return a0 - math.sqrt(a1 * a1 + a2 * a2)
 
 
-@nb.njit(**JIT)
+@nb.njit(**KERNEL)
 def _max_step(x, dx, K):
     """Largest ``alpha`` with ``x + alpha dx`` in the cone (``x`` interior)."""
     amax = np.inf
@@ -60,7 +60,7 @@ def _max_step(x, dx, K):
     return amax
 
 
-@nb.njit(**JIT)
+@nb.njit(**KERNEL)
 def _nt_scaling(x, s, K, wv, vv, et, lam):
     """Nesterov-Todd scaling ``W`` (``W^2 x = s``) and ``lam = W x``.
 
@@ -103,7 +103,7 @@ def _nt_scaling(x, s, K, wv, vv, et, lam):
     return True
 
 
-@nb.njit(**JIT)
+@nb.njit(**KERNEL)
 def _apply_W(u, out, K, vv, et):
     """``out = W u``."""
     out[0] = et[0] * u[0]
@@ -117,7 +117,7 @@ def _apply_W(u, out, K, vv, et):
         out[i + 2] = e * (2.0 * v2 * vu + u[i + 2])
 
 
-@nb.njit(**JIT)
+@nb.njit(**KERNEL)
 def _lam_div(lam, r, out, K):
     """``out = lam \\ r``: the ``q`` with ``lam o q = r`` (Jordan product)."""
     out[0] = r[0] / lam[0]
@@ -132,7 +132,7 @@ def _lam_div(lam, r, out, K):
         out[i + 2] = (r[i + 2] - q0 * l2) / l0
 
 
-@nb.njit(**JIT)
+@nb.njit(**KERNEL)
 def _apply_Winv(u, out, K, vv, et):
     """``out = W^{-1} u`` with ``W^{-1} = (2 Jv (Jv)^T - J) / et``."""
     out[0] = u[0] / et[0]

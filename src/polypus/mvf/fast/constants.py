@@ -8,6 +8,14 @@ import numpy as np
 # convergence of a prototype on ~2 % of steps. error_model='numpy' turns a
 # division by zero into inf/nan instead of an exception.
 JIT = dict(cache=True, error_model="numpy", nogil=True, fastmath={"contract"})
+#: The kernels that allocate nothing (every one but the drivers and the workspace
+#: allocators) also compile without the runtime's reference counting. Numba
+#: otherwise increments and decrements, atomically, the count of every array a
+#: function receives, each NamedTuple workspace member included, on every call:
+#: at a dozen calls per interior-point iteration this was a fifth of the solver's
+#: time. An allocation in such a kernel is a compile error, never a leak; the
+#: arrays live in the caller, which holds its references throughout.
+KERNEL = dict(JIT, _nrt=False)
 
 #: Status codes returned by the kernels, and their names in ``MVFSolution.status``.
 OPTIMAL, INFEASIBLE, MAX_ITER, NUMERICAL, OPTIMAL_INACC, INFEAS_INACC, INCONSISTENT, ZERO = range(8)

@@ -26,11 +26,11 @@ from __future__ import annotations
 import numba as nb
 
 from .cones import _soc_margin
-from .constants import JIT, TOL_FEAS, TOL_GAP
+from .constants import KERNEL, TOL_FEAS, TOL_GAP
 from .warm import _chol_solve, forces, initial_multipliers, nearest_multipliers
 
 
-@nb.njit(**JIT)
+@nb.njit(**KERNEL)
 def certify_primal(A, m, b, K, x, y):
     """The primal half of :func:`.warm.certify` and the duality gap, for a dual point already certified."""
     n = 1 + 3 * K
@@ -55,7 +55,7 @@ def certify_primal(A, m, b, K, x, y):
     return abs(x[0] - by) <= TOL_GAP * max(1.0, abs(x[0]))
 
 
-@nb.njit(**JIT)
+@nb.njit(**KERNEL)
 def continuation_operator(m, rows, ww):
     """``ww.Q = M^T (M M^T)^+`` and ``ww.Pn = I - Q M`` from the factorisation of ``rows`` active rows."""
     Mt, Q, Pn, v6, z6 = ww.Mt, ww.Q, ww.Pn, ww.v6, ww.z6
@@ -77,7 +77,7 @@ def continuation_operator(m, rows, ww):
             Pn[j, i] = t
 
 
-@nb.njit(**JIT)
+@nb.njit(**KERNEL)
 def continue_step(A, m, b, K, cls, fvact, x, y, rows, ww):
     """Forces for the new wrench ``b`` with the previous active set, dual and factorisation.
 

@@ -9,7 +9,9 @@ lock-step kernel of :mod:`.lockstep` hands it the problems it cannot finish.
 
 One iteration is :func:`embedding_residuals` (and the termination test of
 :func:`termination`), then :func:`newton_step`: scaling, factorisation, the
-``dtau`` column, the affine predictor, the corrector, the step.
+``dtau`` column, the affine predictor, the corrector, the step. The steps are
+inlined into :func:`ipm_solve` (numba ``inline="always"``): called, each would
+pass the whole workspace, member by member, twice per iteration.
 """
 
 from __future__ import annotations
@@ -20,54 +22,42 @@ import numba as nb
 import numpy as np
 
 from .cones import _apply_W, _lam_div, _max_step, _nt_scaling, _soc_margin
-from .constants import (INFEAS_INACC, INFEASIBLE, JIT, MAX_ITER, MAX_REFINE, NUMERICAL, OPTIMAL, OPTIMAL_INACC,
+from .constants import (INFEAS_INACC, INFEASIBLE, JIT, KERNEL, MAX_ITER, MAX_REFINE, NUMERICAL, OPTIMAL, OPTIMAL_INACC,
                         REFINE_RTOL, TOL_FEAS, TOL_GAP, TOL_INFEAS, TOL_REDUCED)
-from .linalg import _matvec, _rmatvec, form_qr, kkt_refine, kkt_solve, qr_kkt
+from .linalg import (KktFactor, RefineWork, _matvec, _rmatvec, form_qr, kkt_factor, kkt_refine, kkt_solve, qr_kkt,
+                     refine_work)
 
 
 class IpmWork(NamedTuple):
     """Workspace of :func:`ipm_solve` (``n = 1 + 3K`` unknowns, at most 6 rows)."""
 
+    kkt: KktFactor  # scaling, factorisation and dtau column of the reduced KKT system
+    ref: RefineWork  # scratch of the iterative refinement
     dx: np.ndarray  # (n,) primal direction
     ds: np.ndarray  # (n,) slack direction
-    dx1: np.ndarray  # (n,) primal part of the dtau column
+    dy: np.ndarray  # (6,) dual direction
     lam: np.ndarray  # (n,) scaled point W x = W^-1 s
     q: np.ndarray  # (n,) complementarity right-hand side, lam \ rc
     Wq: np.ndarray  # (n,) W q
-    tn: np.ndarray  # (n,) scratch
     rd: np.ndarray  # (n,) dual residual A^T y + s - c tau
-    Wdxa: np.ndarray  # (n,) W dx of the affine direction
-    rc: np.ndarray  # (n,) complementarity residual (also scratch of the KKT solves)
-    r1: np.ndarray  # (n,) first block of the KKT right-hand side
-    e1: np.ndarray  # (n,) refinement residual, first block
-    ex: np.ndarray  # (n,) refinement correction of dx
-    dy: np.ndarray  # (6,) dual direction
-    dy1: np.ndarray  # (6,) dual part of the dtau column
     rp: np.ndarray  # (6,) primal residual A x - b tau
+    Wdxa: np.ndarray  # (n,) W dx of the affine direction
+    rc: np.ndarray  # (n,) complementarity residual
+    r1: np.ndarray  # (n,) first block of the KKT right-hand side
     r2: np.ndarray  # (6,) second block of the KKT right-hand side
-    e2: np.ndarray  # (6,) refinement residual, second block
-    ey: np.ndarray  # (6,) refinement correction of dy
     wv: np.ndarray  # (K, 3) normalised scaling points
-    vv: np.ndarray  # (K, 3) their square roots, W_k = et_k (2 v v^T - J)
-    et: np.ndarray  # (K + 1,) scale factors (index 0: the Fv >= 0 block)
-    Bq: np.ndarray  # (6, n) Householder vectors of the QR of W^-1 A^T
-    R: np.ndarray  # (6, 6) its triangular factor
-    beta: np.ndarray  # (6,) reflector coefficients
 
 
 @nb.njit(**JIT)
 def ipm_work(K):
     """Allocate an :class:`IpmWork` for ``K`` cups."""
     n = 1 + 3 * K
-    k = max(K, 1)
-    return IpmWork(np.empty(n), np.empty(n), np.empty(n), np.empty(n), np.empty(n), np.empty(n), np.empty(n),
-                   np.empty(n), np.empty(n), np.empty(n), np.empty(n), np.empty(n), np.empty(n),
-                   np.zeros(6), np.zeros(6), np.zeros(6), np.zeros(6), np.zeros(6), np.zeros(6),
-                   np.empty((k, 3)), np.empty((k, 3)), np.empty(K + 1), np.empty((6, n)), np.zeros((6, 6)),
-                   np.empty(6))
+    return IpmWork(kkt_factor(K), refine_work(K), np.empty(n), np.empty(n), np.zeros(6), np.empty(n), np.empty(n),
+                   np.empty(n), np.empty(n), np.zeros(6), np.empty(n), np.empty(n), np.empty(n), np.zeros(6),
+                   np.empty((max(K, 1), 3)))
 
 
-@nb.njit(**JIT)
+@nb.njit(**KERNEL)
 def cold_start(m, b, P_min, s_hat, y_hat, K, x, y, s):
     """Minimum-norm primal ``P_min b``, least-squares dual, shifted into the cone (``tau = kappa = 1``)."""
     n = 1 + 3 * K
@@ -90,11 +80,10 @@ def cold_start(m, b, P_min, s_hat, y_hat, K, x, y, s):
         y[r] = y_hat[r]
 
 
-@nb.njit(**JIT)
-def embedding_residuals(A, m, b, K, x, y, s, tau, kap, w):
-    """Residuals ``w.rp``, ``w.rd`` of the embedding; returns ``(pres, dres, by, rg, mu, xnorm)``."""
+@nb.njit(inline="always", **KERNEL)
+def embedding_residuals(A, m, b, K, x, y, s, tau, kap, rp, rd):
+    """Residuals ``rp``, ``rd`` of the embedding; returns ``(pres, dres, by, rg, mu, xnorm)``."""
     n = 1 + 3 * K
-    rp, rd = w.rp, w.rd
     _matvec(A, x, rp, m, n)
     pres = 0.0
     by = 0.0
@@ -118,7 +107,7 @@ def embedding_residuals(A, m, b, K, x, y, s, tau, kap, w):
     return pres, dres, by, rg, mu, xnorm
 
 
-@nb.njit(**JIT)
+@nb.njit(inline="always", **KERNEL)
 def termination(n, x0, tau, pres, dres, by, xnorm, rd):
     """OPTIMAL or INFEASIBLE (Farkas: ``-A^T y = s - (rd + c tau)`` in the cone, ``b^T y > 0``), else -1."""
     pcost = x0 / tau
@@ -134,21 +123,21 @@ def termination(n, x0, tau, pres, dres, by, xnorm, rd):
     return -1
 
 
-@nb.njit(**JIT)
+@nb.njit(inline="always", **KERNEL)
 def _direction(A, m, b, K, x, s, tau, kap, eta, rk, rg, w, den):
     """One Newton direction (``w.dx, w.dy, w.ds``) for the complementarity target ``w.q``, ``rk``.
 
     Returns ``(dtau, dkap, largest step)``.
     """
     n = 1 + 3 * K
-    dx, dy, ds, r1, r2 = w.dx, w.dy, w.ds, w.r1, w.r2
-    _apply_W(w.q, w.Wq, K, w.vv, w.et)
+    dx, dy, ds, r1, r2, kkt = w.dx, w.dy, w.ds, w.r1, w.r2, w.kkt
+    _apply_W(w.q, w.Wq, K, kkt.vv, kkt.et)
     for j in range(n):
         r1[j] = -eta * w.rd[j] - w.Wq[j]
     for r in range(m):
         r2[r] = -eta * w.rp[r]
     r3 = -eta * rg - rk / tau
-    dtau = kkt_solve(w, m, n, K, b, den, r1, r2, r3, dx, dy, ds, w.rc)
+    dtau = kkt_solve(kkt, m, n, K, b, den, r1, r2, r3, dx, dy)
     # Iterative refinement on the whole reduced KKT system, not only on the
     # normal equations: near the optimum W^{-2} spans many orders of magnitude
     # and one refinement of M alone left 1e-6 primal residuals.
@@ -158,7 +147,7 @@ def _direction(A, m, b, K, x, s, tau, kap, eta, rk, rg, w, den):
     for r in range(m):
         rmax = max(rmax, abs(r2[r]))
     for _ in range(MAX_REFINE):
-        ct, done = kkt_refine(A, w, m, n, K, b, den, kap / tau, r1, r2, r3, dx, dy, dtau,
+        ct, done = kkt_refine(A, kkt, w.ref, m, n, K, b, den, kap / tau, r1, r2, r3, dx, dy, dtau,
                               REFINE_RTOL * rmax, min(REFINE_RTOL * rmax, 1e-2 * TOL_FEAS * tau))
         dtau += ct
         if done:
@@ -176,7 +165,7 @@ def _direction(A, m, b, K, x, s, tau, kap, eta, rk, rg, w, den):
     return dtau, dkap, amax
 
 
-@nb.njit(**JIT)
+@nb.njit(inline="always", **KERNEL)
 def _corrector_target(K, sigma, mu, w):
     """``w.q = lam \\ (-lam o lam + sigma mu e - (W dx_a) o (W^-1 ds_a))``, ``W^-1 ds_a = -lam - W dx_a``."""
     lam, Wdxa, rc = w.lam, w.Wdxa, w.rc
@@ -192,29 +181,30 @@ def _corrector_target(K, sigma, mu, w):
     _lam_div(lam, rc, w.q, K)
 
 
-@nb.njit(**JIT)
+@nb.njit(inline="always", **KERNEL)
 def newton_step(A, m, b, K, x, y, s, tau, kap, rg, mu, w):
     """Scale, factor, predict, correct and step; returns ``(tau, kappa, ok)`` (``ok`` False: numerical failure)."""
     n = 1 + 3 * K
-    if not _nt_scaling(x, s, K, w.wv, w.vv, w.et, w.lam):
+    kkt = w.kkt
+    if not _nt_scaling(x, s, K, w.wv, kkt.vv, kkt.et, w.lam):
         return tau, kap, False
-    if not form_qr(A, m, n, K, w):
+    if not form_qr(A, m, n, K, kkt):
         return tau, kap, False
     # The dtau column: -W^2 dx1 + A^T dy1 = c, A dx1 = b.
     for j in range(n):
         w.r1[j] = 0.0
     w.r1[0] = 1.0
-    qr_kkt(w, m, n, K, w.r1, b, w.dx1, w.dy1, w.tn, w.Wq)
-    den = w.dx1[0]
+    qr_kkt(kkt, m, n, K, w.r1, b, kkt.dx1, kkt.dy1)
+    den = kkt.dx1[0]
     for r in range(m):
-        den -= b[r] * w.dy1[r]
+        den -= b[r] * kkt.dy1[r]
     den -= kap / tau
     # Affine predictor: q = lam \ (-lam o lam) = -lam.
     for j in range(n):
         w.q[j] = -w.lam[j]
     dtau, dkap, amax = _direction(A, m, b, K, x, s, tau, kap, 1.0, -tau * kap, rg, w, den)
     sigma = (1.0 - min(1.0, amax)) ** 3
-    _apply_W(w.dx, w.Wdxa, K, w.vv, w.et)
+    _apply_W(w.dx, w.Wdxa, K, kkt.vv, kkt.et)
     # Mehrotra corrector.
     _corrector_target(K, sigma, mu, w)
     rk = -tau * kap + sigma * mu - dtau * dkap
@@ -230,7 +220,7 @@ def newton_step(A, m, b, K, x, y, s, tau, kap, rg, mu, w):
     return tau + step * dtau, kap + step * dkap, True
 
 
-@nb.njit(**JIT)
+@nb.njit(**KERNEL)
 def ipm_solve(A, m, b, P_min, s_hat, y_hat, K, x, y, s, w, max_iter=MAX_ITER):
     """Solve one standard-form problem from the precomputed cold start.
 
@@ -248,7 +238,7 @@ def ipm_solve(A, m, b, P_min, s_hat, y_hat, K, x, y, s, w, max_iter=MAX_ITER):
     status = MAX_ITER
     it = 0
     while True:
-        pres, dres, by, rg, mu, xnorm = embedding_residuals(A, m, b, K, x, y, s, tau, kap, w)
+        pres, dres, by, rg, mu, xnorm = embedding_residuals(A, m, b, K, x, y, s, tau, kap, w.rp, w.rd)
         code = termination(n, x[0], tau, pres, dres, by, xnorm, w.rd)
         if code >= 0:
             status = code
@@ -278,7 +268,7 @@ def ipm_solve(A, m, b, P_min, s_hat, y_hat, K, x, y, s, w, max_iter=MAX_ITER):
     return status, it
 
 
-@nb.njit(**JIT)
+@nb.njit(**KERNEL)
 def reduced_status(A, m, b, x, y, s, tau, kap, n, rp, rd):
     """Classify a stalled iterate with the reduced tolerance."""
     if not (tau > 0.0):

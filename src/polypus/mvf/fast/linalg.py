@@ -1,21 +1,64 @@
 """Small dense linear algebra (numba, m <= 6): products, the QR of W^-1 A^T, the KKT solves.
 
-The kernels take the interior-point workspace ``w`` (:class:`.ipm.IpmWork`)
-for the scaling (``vv, et``), the factorisation (``Bq, R, beta``), the
-``dtau`` column (``dx1, dy1``) and their scratch vectors.
+The solves take two small records, :class:`KktFactor` (the scaling, the
+factorisation and the ``dtau`` column) and :class:`RefineWork` (the
+refinement's residual and correction), not the whole interior-point
+workspace: a call passes every array of a record it receives, and these run
+a dozen times per iteration.
 """
 
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numba as nb
+import numpy as np
 
 from .cones import _apply_W, _apply_Winv
-from .constants import JIT
+from .constants import JIT, KERNEL
+
+
+class KktFactor(NamedTuple):
+    """The reduced KKT system of one iteration, factorised (``n = 1 + 3K`` unknowns, at most 6 rows)."""
+
+    vv: np.ndarray  # (K, 3) square roots of the scaling points, W_k = et_k (2 v v^T - J)
+    et: np.ndarray  # (K + 1,) scale factors (index 0: the Fv >= 0 block)
+    Bq: np.ndarray  # (6, n) Householder vectors of the QR of W^-1 A^T
+    R: np.ndarray  # (6, 6) its triangular factor
+    beta: np.ndarray  # (6,) reflector coefficients
+    dx1: np.ndarray  # (n,) primal part of the dtau column
+    dy1: np.ndarray  # (6,) dual part of the dtau column
+    g: np.ndarray  # (n,) scratch of the solves
+    u: np.ndarray  # (n,) scratch of the solves
+
+
+class RefineWork(NamedTuple):
+    """Scratch of one step of iterative refinement."""
+
+    e1: np.ndarray  # (n,) residual, first block
+    e2: np.ndarray  # (6,) residual, second block
+    ex: np.ndarray  # (n,) correction of dx
+    ey: np.ndarray  # (6,) correction of dy
+    tn: np.ndarray  # (n,) scratch
 
 
 @nb.njit(**JIT)
+def kkt_factor(K):
+    """Allocate a :class:`KktFactor` for ``K`` cups."""
+    n = 1 + 3 * K
+    return KktFactor(np.empty((max(K, 1), 3)), np.empty(K + 1), np.empty((6, n)), np.zeros((6, 6)), np.empty(6),
+                     np.empty(n), np.zeros(6), np.empty(n), np.empty(n))
+
+
+@nb.njit(**JIT)
+def refine_work(K):
+    """Allocate a :class:`RefineWork` for ``K`` cups."""
+    n = 1 + 3 * K
+    return RefineWork(np.empty(n), np.zeros(6), np.empty(n), np.zeros(6), np.empty(n))
+
+
+@nb.njit(**KERNEL)
 def _matvec(A, u, out, m, n):
     for i in range(m):
         t = 0.0
@@ -24,7 +67,7 @@ def _matvec(A, u, out, m, n):
         out[i] = t
 
 
-@nb.njit(**JIT)
+@nb.njit(**KERNEL)
 def _rmatvec(A, u, out, m, n):
     for j in range(n):
         out[j] = 0.0
@@ -34,18 +77,19 @@ def _rmatvec(A, u, out, m, n):
             out[j] += A[i, j] * ui
 
 
-@nb.njit(**JIT)
-def form_qr(A, m, n, K, w):
+@nb.njit(**KERNEL)
+def form_qr(A, m, n, K, fac):
     """Householder QR of ``B = W^{-1} A^T`` (n x m), stored column-wise in ``Bq``.
 
     The normal matrix ``A W^{-2} A^T = B^T B`` is never formed: its condition
     number is the square of ``B``'s, and near the optimum ``W^{-2}`` spans
     many orders of magnitude. Returns False if ``B`` is numerically rank
-    deficient. Uses the scaling ``w.vv, w.et`` and fills ``w.Bq, w.R, w.beta``.
+    deficient. Uses the scaling ``fac.vv, fac.et`` of the :class:`KktFactor`
+    ``fac`` and fills its ``Bq, R, beta``.
     """
-    Bq, R, beta = w.Bq, w.R, w.beta
+    Bq, R, beta, vv, et = fac.Bq, fac.R, fac.beta, fac.vv, fac.et
     for r in range(m):
-        _apply_Winv(A[r], Bq[r], K, w.vv, w.et)
+        _apply_Winv(A[r], Bq[r], K, vv, et)
     for j in range(m):
         col = Bq[j]
         nrm = 0.0
@@ -73,7 +117,7 @@ def form_qr(A, m, n, K, w):
     return True
 
 
-@nb.njit(**JIT)
+@nb.njit(**KERNEL)
 def apply_Q(Bq, beta, m, n, u, transpose):
     """``u <- Q^T u`` (``transpose``) or ``u <- Q u`` with the stored reflectors."""
     for jj in range(m):
@@ -87,15 +131,15 @@ def apply_Q(Bq, beta, m, n, u, transpose):
             u[i] -= t * col[i]
 
 
-@nb.njit(**JIT)
-def qr_kkt(w, m, n, K, f, g2, dx, dy, g, u):
-    """Solve ``-W^2 dx + A^T dy = f``, ``A dx = g2`` with the QR of ``W^{-1} A^T``.
+@nb.njit(**KERNEL)
+def qr_kkt(fac, m, n, K, f, g2, dx, dy):
+    """Solve ``-W^2 dx + A^T dy = f``, ``A dx = g2`` with the QR of ``W^-1 A^T`` (:class:`KktFactor` ``fac``).
 
     With ``u = W dx`` the system is ``u = B dy - W^{-1} f``, ``B^T u = g2``;
     then ``u = Q [R^{-T} g2; -(Q^T W^{-1} f)_{m:}]`` satisfies the primal rows
-    by construction. ``g, u`` are scratch vectors.
+    by construction.
     """
-    Bq, R, beta, vv, et = w.Bq, w.R, w.beta, w.vv, w.et
+    Bq, R, beta, vv, et, g, u = fac.Bq, fac.R, fac.beta, fac.vv, fac.et, fac.g, fac.u
     _apply_Winv(f, g, K, vv, et)
     apply_Q(Bq, beta, m, n, g, True)
     # z = R^{-T} g2 (forward substitution), kept in u[:m]
@@ -116,16 +160,16 @@ def qr_kkt(w, m, n, K, f, g2, dx, dy, g, u):
     _apply_Winv(u, dx, K, vv, et)
 
 
-@nb.njit(**JIT)
-def kkt_solve(w, m, n, K, b, den, r1, r2, r3, dx, dy, g, u):
+@nb.njit(**KERNEL)
+def kkt_solve(fac, m, n, K, b, den, r1, r2, r3, dx, dy):
     """Solve the reduced KKT system of the embedding.
 
     ``-W^2 dx + A^T dy - c dtau = r1``, ``A dx - b dtau = r2``,
-    ``c^T dx - b^T dy - (kappa/tau) dtau = r3``; ``w.dx1, w.dy1`` and ``den``
+    ``c^T dx - b^T dy - (kappa/tau) dtau = r3``; ``fac.dx1, fac.dy1`` and ``den``
     hold the precomputed ``dtau`` column. Returns ``dtau``.
     """
-    dx1, dy1 = w.dx1, w.dy1
-    qr_kkt(w, m, n, K, r1, r2, dx, dy, g, u)
+    dx1, dy1 = fac.dx1, fac.dy1
+    qr_kkt(fac, m, n, K, r1, r2, dx, dy)
     num = r3 - dx[0]
     for r in range(m):
         num += b[r] * dy[r]
@@ -137,16 +181,16 @@ def kkt_solve(w, m, n, K, b, den, r1, r2, r3, dx, dy, g, u):
     return dtau
 
 
-@nb.njit(**JIT)
-def kkt_refine(A, w, m, n, K, b, den, kt, r1, r2, r3, dx, dy, dtau, thr, thr2):
+@nb.njit(**KERNEL)
+def kkt_refine(A, fac, ref, m, n, K, b, den, kt, r1, r2, r3, dx, dy, dtau, thr, thr2):
     """One step of iterative refinement of ``(dx, dy, dtau)``.
 
     Adds the correction to ``dx, dy`` and returns ``(dtau correction, converged)``;
     ``converged`` (no correction made) when the residual is already ``<= thr``
     (``<= thr2`` for the primal rows, whose error adds to the primal residual).
-    Scratch: ``w.e1, w.e2, w.ex, w.ey, w.tn, w.ds, w.rc``.
+    ``fac``: :class:`KktFactor`; ``ref``: :class:`RefineWork`.
     """
-    vv, et, e1, e2, ex, ey, tn = w.vv, w.et, w.e1, w.e2, w.ex, w.ey, w.tn
+    vv, et, e1, e2, ex, ey, tn = fac.vv, fac.et, ref.e1, ref.e2, ref.ex, ref.ey, ref.tn
     _apply_W(dx, tn, K, vv, et)
     _apply_W(tn, e1, K, vv, et)  # W^2 dx
     _rmatvec(A, dy, tn, m, n)
@@ -167,7 +211,7 @@ def kkt_refine(A, w, m, n, K, b, den, kt, r1, r2, r3, dx, dy, dtau, thr, thr2):
         err2 = max(err2, abs(e2[r]))
     if err <= thr and err2 <= thr2:
         return 0.0, True
-    ct = kkt_solve(w, m, n, K, b, den, e1, e2, e3, ex, ey, w.ds, w.rc)
+    ct = kkt_solve(fac, m, n, K, b, den, e1, e2, e3, ex, ey)
     for j in range(n):
         dx[j] += ex[j]
     for r in range(m):

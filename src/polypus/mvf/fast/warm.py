@@ -22,7 +22,7 @@ import numba as nb
 import numpy as np
 
 from .cones import _soc_margin
-from .constants import JIT, TOL_FEAS, TOL_GAP
+from .constants import JIT, KERNEL, TOL_FEAS, TOL_GAP
 
 
 #: Cup states of the active set.
@@ -77,7 +77,7 @@ def warm_work(K):
                     np.empty(n), np.zeros(6), np.empty(n), np.zeros((n, 6)), np.zeros((n, n)))
 
 
-@nb.njit(**JIT)
+@nb.njit(**KERNEL)
 def classify(A, m, K, x, y, cls, xrtol):
     """Active set of a solution ``(x, y)``: cup states in ``cls``; returns whether ``s_0 = 0``.
 
@@ -113,7 +113,7 @@ def classify(A, m, K, x, y, cls, xrtol):
     return s0 <= CLASSIFY_RTOL * smax
 
 
-@nb.njit(**JIT)
+@nb.njit(**KERNEL)
 def _build_rows(A, m, K, y, cls, fvact, Mt, r, nus):
     """Gradients ``Mt`` (rows) and residuals ``r`` of the active dual constraints at ``y``.
 
@@ -164,7 +164,7 @@ def _build_rows(A, m, K, y, cls, fvact, Mt, r, nus):
     return p
 
 
-@nb.njit(**JIT)
+@nb.njit(**KERNEL)
 def _gram_chol(Mt, p, m, L, dinv):
     """Semidefinite Cholesky of ``N = Mt^T Mt`` (m x m); dropped pivots get ``dinv = 0``."""
     for a in range(m):
@@ -176,7 +176,7 @@ def _gram_chol(Mt, p, m, L, dinv):
     _chol_sd(L, m, dinv)
 
 
-@nb.njit(**JIT)
+@nb.njit(**KERNEL)
 def _chol_solve(L, dinv, m, v, z):
     """``z`` with ``L L^T z = v`` (dropped pivots: ``z_j = 0``)."""
     for j in range(m):
@@ -191,7 +191,7 @@ def _chol_solve(L, dinv, m, v, z):
         z[j] = t * dinv[j]
 
 
-@nb.njit(**JIT)
+@nb.njit(**KERNEL)
 def certify(A, m, b, K, x, y, s):
     """True if ``(x, y)`` is optimal to the interior-point method's tolerances.
 
@@ -231,7 +231,7 @@ def certify(A, m, b, K, x, y, s):
     return abs(x[0] - by) <= TOL_GAP * max(1.0, abs(x[0]))
 
 
-@nb.njit(**JIT)
+@nb.njit(**KERNEL)
 def _chol_sd(N, q, dinv):
     """In-place semidefinite Cholesky of the symmetric ``N[:q, :q]`` (lower triangle)."""
     dmax = 0.0
@@ -257,7 +257,7 @@ def _chol_sd(N, q, dinv):
             N[i, j] = t * dinv[j]
 
 
-@nb.njit(**JIT)
+@nb.njit(**KERNEL)
 def _warm_kkt(A, m, b, K, cls, fvact, y, lam, p, Mt, r, nus, J, N, F, d, dq, dinvq):
     """Newton on the whole active-set KKT system in ``(y, lam)``.
 
@@ -346,7 +346,7 @@ def _warm_kkt(A, m, b, K, cls, fvact, y, lam, p, Mt, r, nus, J, N, F, d, dq, din
     return fmax <= 1e-2 * TOL_FEAS
 
 
-@nb.njit(**JIT)
+@nb.njit(**KERNEL)
 def initial_multipliers(K, cls, fvact, x, lam):
     """The previous forces ``x`` as multipliers of the active rows."""
     q = 0
@@ -365,7 +365,7 @@ def initial_multipliers(K, cls, fvact, x, lam):
             q += 1
 
 
-@nb.njit(**JIT)
+@nb.njit(**KERNEL)
 def nearest_multipliers(m, b, K, cls, fvact, x, p, ww, rounds):
     """Multipliers of the active rows nearest to the previous forces ``x``.
 
@@ -388,7 +388,7 @@ def nearest_multipliers(m, b, K, cls, fvact, x, p, ww, rounds):
             lam[j] += t
 
 
-@nb.njit(**JIT)
+@nb.njit(**KERNEL)
 def warm_step(A, m, b, K, cls, fvact, x, y, s, ww):
     """Certified active-set Newton step from the previous solution.
 
@@ -445,7 +445,7 @@ def warm_step(A, m, b, K, cls, fvact, x, y, s, ww):
     return 0 if certify(A, m, b, K, x, y, s) else -1
 
 
-@nb.njit(**JIT)
+@nb.njit(**KERNEL)
 def forces(A, m, K, cls, fvact, x, y, lam, nus):
     """Primal forces ``x`` from the multipliers ``lam`` of the active rows at ``y``."""
     q = 0
