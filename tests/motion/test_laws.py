@@ -20,6 +20,15 @@ def test_grid_has_both_limits_at_every_switching_time(law):
     assert (np.diff(t) >= 0).all()
 
 
+@pytest.mark.parametrize("total_s, dt_s", [(1.2, 0.001), (0.3, 0.1), (0.7, 0.1), (1.0, 0.25), (1.25, 0.1)])
+def test_grid_ends_once_at_the_final_time(total_s, dt_s):
+    """The last multiple of dt_s, when it rounds next to total_s (1200 * 1e-3 = 1.2 + 2.2e-16), is not kept beside it."""
+    t, side = time_grid(total_s, dt_s, np.array([]))
+    assert t[-1] == total_s and (side == 0).all()
+    assert np.diff(t).min() > 1e-6 * dt_s
+    assert len(t) == int(np.ceil(total_s / dt_s - 1e-9)) + 1
+
+
 def test_law_is_rest_to_rest_and_continuous(law):
     t, side = time_grid(law.total_s, 0.0005, law.switching_times_s)
     theta, omega, alpha = law.evaluate(t, side)

@@ -113,3 +113,15 @@ def test_a_convex_mesh_is_one_piece_and_a_non_convex_one_needs_a_decomposition()
     if importlib.util.find_spec("coacd") is None:
         with pytest.raises(InputError, match="not convex"):
             object_shapes(load_mesh_body("bottle", mass_kg=2.0))
+
+
+def test_an_unstable_state_leaves_no_mujoco_log_in_the_working_directory(tmp_path, monkeypatch):
+    """MuJoCo's warnings go to the polypus.sim logger once a model is compiled, not to MUJOCO_LOG.TXT."""
+    monkeypatch.chdir(tmp_path)
+    model = compile_model(grasp_mjcf(box((0.1, 0.1, 0.1), 1.0), np.zeros((1, 3)), np.array([[0, 0, 1.0]]), 0.6,
+                                     np.array([0, -9.81, 0]), SimSettings()))
+    data = mujoco.MjData(model)
+    data.qpos[0] = np.nan
+    mujoco.mj_checkPos(model, data)
+    assert data.warning[mujoco.mjtWarning.mjWARN_BADQPOS].number == 1
+    assert not (tmp_path / "MUJOCO_LOG.TXT").exists()

@@ -89,9 +89,12 @@ def time_grid(total_s: float, dt_s: float, switching_times_s: np.ndarray) -> tup
         raise InputError(f"dt_s must not exceed the motion's total time {total_s:g} s, got {dt_s:g}")
     check_step_count(total_s, dt_s)
     n = int(np.floor(total_s / dt_s + 1e-9))
-    regular = np.append(np.arange(n + 1) * dt_s, total_s)
-    switches = np.unique(np.clip(switching_times_s, 0.0, total_s))
     tol = 1e-9 * max(1.0, total_s)
+    regular = np.arange(n + 1) * dt_s
+    # The last multiple of dt_s may round to just above or below total_s (1200 * 1e-3 = 1.2 + 2.2e-16):
+    # that sample is the final time itself, not a second one next to it.
+    regular = np.append(regular[regular < total_s - tol], total_s)
+    switches = np.unique(np.clip(switching_times_s, 0.0, total_s))
     keep = np.all(np.abs(regular[:, None] - switches[None, :]) > tol, axis=1)
     regular = np.unique(regular[keep])
     t = np.concatenate([regular, switches, switches])

@@ -27,12 +27,15 @@ The model is written as MJCF text and compiled by MuJoCo (imported lazily).
 
 from __future__ import annotations
 
+import logging
 from dataclasses import dataclass
 
 import numpy as np
 
 from ..exceptions import InputError
 from ..geometry.meshes import _triangulate_polygon
+
+_LOG = logging.getLogger("polypus.sim")
 
 #: Mass [kg] and inertia [kg m^2] of the driven gripper body: heavy enough that
 #: the contact forces do not change its prescribed motion (relative 1e-6).
@@ -312,8 +315,20 @@ def compile_model(xml: str):
     """Compile MJCF text with MuJoCo; a model MuJoCo refuses is an :class:`InputError`."""
     import mujoco
 
+    _log_mujoco_warnings(mujoco)
     try:
         return mujoco.MjModel.from_xml_string(xml)
     except ValueError as exc:
         first = str(exc).strip().splitlines()[0] if str(exc).strip() else "unknown error"
         raise InputError(f"body: MuJoCo cannot take this body: {first}") from None
+
+
+def _log_mujoco_warnings(mujoco) -> None:
+    """MuJoCo's warnings to the ``polypus.sim`` logger (debug level), not to a MUJOCO_LOG.TXT in the working directory.
+
+    MuJoCo writes that file only when no warning callback is installed; this
+    installs one unless the caller has its own. An unstable run is reported by
+    :func:`.run.simulate` itself (a :class:`SolverError` naming the time).
+    """
+    if mujoco.get_mju_user_warning() is None:
+        mujoco.set_mju_user_warning(_LOG.debug)
