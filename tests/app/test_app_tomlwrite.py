@@ -14,7 +14,8 @@ from polypus.scenario.files import builtin_names
 
 keys = st.text(st.characters(codec="utf-8", exclude_categories=("Cs",)), min_size=1, max_size=8)
 scalars = (st.booleans() | st.integers(-2**63, 2**63 - 1) | st.floats(allow_nan=False)
-           | st.text(st.characters(codec="utf-8", exclude_categories=("Cs",)), max_size=10))
+           | st.text(st.characters(codec="utf-8", exclude_categories=("Cs",)), max_size=10)
+           | st.datetimes() | st.dates() | st.times())
 values = st.recursive(scalars, lambda inner: st.lists(inner, max_size=4), max_leaves=8)
 tables = st.recursive(st.dictionaries(keys, values, max_size=4),
                       lambda inner: st.dictionaries(keys, inner | st.lists(inner, min_size=1, max_size=3), max_size=3),

@@ -37,6 +37,7 @@ from hypothesis import strategies as st
 from typer.testing import CliRunner
 
 from polypus import load_scenario, parse_scenario
+from polypus.app.tomlwrite import dumps as toml_text, dumps_value as toml_value
 from polypus.cli import app
 from polypus.cli.common import guarded
 from polypus.defaults import MAX_STEPS
@@ -120,34 +121,8 @@ class Documents:
 
 
 # ---------------------------------------------------------------------------------------------
-# Writing TOML (inline tables only: every document is `key = value` lines) and CSV
+# Writing CSV (TOML: polypus.app.tomlwrite, which writes every value the mutations make)
 # ---------------------------------------------------------------------------------------------
-
-
-def toml_value(v) -> str:
-    if isinstance(v, bool):
-        return "true" if v else "false"
-    if isinstance(v, int):
-        return str(v)
-    if isinstance(v, float):
-        if math.isnan(v):
-            return "nan"
-        if math.isinf(v):
-            return "inf" if v > 0 else "-inf"
-        return repr(v)
-    if isinstance(v, str):
-        return json.dumps(v)
-    if isinstance(v, (dt.datetime, dt.date, dt.time)):
-        return v.isoformat()
-    if isinstance(v, (list, tuple)):
-        return "[" + ", ".join(toml_value(x) for x in v) + "]"
-    if isinstance(v, dict):
-        return "{" + ", ".join(f"{json.dumps(str(k))} = {toml_value(x)}" for k, x in v.items()) + "}"
-    raise TypeError(type(v))
-
-
-def toml_text(data: dict) -> str:
-    return "".join(f"{json.dumps(str(k))} = {toml_value(v)}\n" for k, v in data.items())
 
 
 def csv_text(rows: list[list[str]]) -> str:

@@ -7,29 +7,11 @@ import sys
 import pytest
 from typer.testing import CliRunner
 
+from polypus.app.tomlwrite import dumps as toml_text
 from polypus.cli import app
 from polypus.scenario import read_scenario_toml
 
 runner = CliRunner()
-
-
-def toml_text(data: dict) -> str:
-    """A minimal TOML writer for the scenario dictionaries used here."""
-    def value(v):
-        if isinstance(v, bool):
-            return str(v).lower()
-        if isinstance(v, str):
-            return json.dumps(v)
-        if isinstance(v, (list, tuple)):
-            return "[" + ", ".join(value(x) for x in v) + "]"
-        return repr(v)
-
-    lines = [f"{k} = {value(v)}" for k, v in data.items() if not isinstance(v, (dict, list)) or
-             (isinstance(v, list) and not (v and isinstance(v[0], dict)))]
-    for k, v in data.items():
-        if isinstance(v, dict):
-            lines += [f"[{k}]"] + [f"{kk} = {value(vv)}" for kk, vv in v.items()]
-    return "\n".join(lines) + "\n"
 
 
 def write_variant(tmp_path, **changes):

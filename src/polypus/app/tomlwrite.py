@@ -1,7 +1,7 @@
 """A small TOML writer for scenario data (the standard library reads TOML, it does not write it).
 
-Scenario data is nested tables of strings, booleans, numbers and arrays of
-them, plus arrays of tables (``[[paper]]``, ``[[motion.segments]]``). The
+Scenario data is nested tables of strings, booleans, numbers (NaN and the
+infinities included), local dates and times, and arrays of them, plus arrays of tables (``[[paper]]``, ``[[motion.segments]]``). The
 writer puts the scalars and plain arrays of a table first (arrays inline, as
 the built-in scenarios are written), then its sub-tables, then its arrays of
 tables; :func:`tomllib.loads` of the text gives the data back exactly
@@ -10,6 +10,7 @@ tables; :func:`tomllib.loads` of the text gives the data back exactly
 
 from __future__ import annotations
 
+import datetime as dt
 import json
 import math
 import re
@@ -26,8 +27,8 @@ def _key(key: str) -> str:
     return key if _BARE_KEY.fullmatch(key) else _string(key)
 
 
-def _value(v) -> str:
-    """An inline TOML value: string, boolean, integer, float or array of them."""
+def dumps_value(v) -> str:
+    """An inline TOML value: string, boolean, integer, float, date or time, array or inline table of them."""
     if isinstance(v, bool):
         return "true" if v else "false"
     if isinstance(v, int):
@@ -40,10 +41,12 @@ def _value(v) -> str:
         return repr(v)
     if isinstance(v, str):
         return _string(v)
+    if isinstance(v, (dt.datetime, dt.date, dt.time)):
+        return v.isoformat()  # TOML's date-times, local dates and local times are ISO 8601
     if isinstance(v, (list, tuple)):
-        return "[" + ", ".join(_value(x) for x in v) + "]"
+        return "[" + ", ".join(dumps_value(x) for x in v) + "]"
     if isinstance(v, dict):
-        return "{" + ", ".join(f"{_key(k)} = {_value(x)}" for k, x in v.items()) + "}"
+        return "{" + ", ".join(f"{_key(k)} = {dumps_value(x)}" for k, x in v.items()) + "}"
     raise TypeError(f"cannot write a {type(v).__name__} to TOML: {v!r}")
 
 
@@ -59,7 +62,7 @@ def _table(data: dict, path: list[str], header: str | None, lines: list[str]) ->
         if v is None:
             raise TypeError(f"TOML has no null: {'.'.join(path + [k])} is None")
         if not isinstance(v, dict) and not _is_table_array(v):
-            lines.append(f"{_key(k)} = {_value(v)}")
+            lines.append(f"{_key(k)} = {dumps_value(v)}")
     for k, v in data.items():
         if isinstance(v, dict):
             name = ".".join(_key(p) for p in path + [k])
@@ -72,7 +75,7 @@ def _table(data: dict, path: list[str], header: str | None, lines: list[str]) ->
 
 
 def dumps(data: dict) -> str:
-    """TOML text of ``data`` (nested dicts, lists, str, bool, int, float; no None)."""
+    """TOML text of ``data`` (nested dicts, lists, str, bool, int, float, dates and times; no None)."""
     lines: list[str] = []
     _table(data, [], None, lines)
     return "\n".join(lines).lstrip("\n") + "\n"
