@@ -16,11 +16,12 @@ from __future__ import annotations
 
 import uuid
 from pathlib import Path
-from typing import Sequence
-
-import pandas as pd
+from typing import TYPE_CHECKING, Sequence
 
 from .atomic import atomic_path
+
+if TYPE_CHECKING:
+    import pandas as pd
 
 ID = "case_id"
 
@@ -49,6 +50,8 @@ class ResultStore:
     def stored_ids(self) -> set[str]:
         """Ids of every case already stored (final file and parts)."""
         if self._ids is None:
+            import pandas as pd  # half a second: imported where results are stored, not by every command
+
             ids: set[str] = set()
             for f in self._files():
                 ids.update(pd.read_parquet(f, columns=[ID])[ID].tolist())
@@ -68,6 +71,8 @@ class ResultStore:
                 seen.add(row[ID])
         if not fresh:
             return None
+        import pandas as pd
+
         part = self.parts_dir / f"part-{uuid.uuid4().hex}.parquet"
         with atomic_path(part) as tmp:
             pd.DataFrame(fresh).to_parquet(tmp, index=False)
@@ -77,6 +82,8 @@ class ResultStore:
 
     def read(self) -> pd.DataFrame:
         """Every stored row, once per case id (final file first, then parts)."""
+        import pandas as pd
+
         frames = [pd.read_parquet(f) for f in self._files()]
         frames = [f for f in frames if len(f)]
         if not frames:
