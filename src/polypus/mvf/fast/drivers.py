@@ -6,6 +6,11 @@ path (active-set Newton from the previous solution, :mod:`.warm`), the
 interior-point method (:mod:`.ipm`). Every accepted answer is certified.
 ``path[t]`` records which one solved step ``t``: ``CONTINUED``, ``WARM``,
 ``IPM`` (-1: presolved).
+
+Numba's cache checks a kernel's own file only, and a driver has the kernels
+it calls compiled into it: after a change to :mod:`.ipm`, :mod:`.warm`,
+:mod:`.continuation` or their helpers, remove the cache
+(``find src -name '*.nb[ic]' -delete``) or the drivers keep the old code.
 """
 
 from __future__ import annotations

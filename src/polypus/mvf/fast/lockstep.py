@@ -9,7 +9,8 @@ solved by a Cholesky factorisation of the normal matrix (see
 lane that the Cholesky path cannot finish -- a collapsed pivot, an iterate
 leaving the cone, a vanishing step, the iteration limit -- is solved again
 from the start by the QR kernel of :mod:`.ipm`, so every answer still ends
-with the same optimality or infeasibility certificate.
+with the same optimality or infeasibility certificate. (The QR kernel is compiled into
+:func:`solve_cold`: see :mod:`.drivers` on numba's cache.)
 """
 
 from __future__ import annotations
