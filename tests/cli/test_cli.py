@@ -131,3 +131,12 @@ def test_console_script_runs_without_traceback():
     assert proc.returncode == 2
     assert "Traceback" not in proc.stderr and "unknown scenario" in proc.stderr
 
+
+
+def test_python_dash_m_polypus_runs_the_command_line():
+    import subprocess
+    import sys
+
+    out = subprocess.run([sys.executable, "-m", "polypus", "scenarios"], capture_output=True, text=True, timeout=120)
+    assert out.returncode == 0, out.stderr
+    assert "paper-box-mu0.6" in out.stdout
