@@ -29,6 +29,7 @@ import numpy as np
 
 from ..defaults import BINDING_RTOL
 from ..geometry.rotations import cross3
+from .recent import Recent, array_key
 
 #: Relative singular value under which the equilibrium matrix is taken as exactly rank deficient.
 RANK_RTOL = 1e-10
@@ -154,16 +155,13 @@ def conditioning(p_G: np.ndarray, n_G: np.ndarray, rank_rtol: float = RANK_RTOL)
     p_G, n_G = np.atleast_2d(np.asarray(p_G, dtype=float)), np.atleast_2d(np.asarray(n_G, dtype=float))
     if len(p_G) == 0:
         return 0.0
-    key = (p_G.shape, p_G.tobytes(), n_G.tobytes(), float(rank_rtol))
-    if key not in _CONDITIONING:
-        if len(_CONDITIONING) >= 64:  # a sweep's grasps: a few; keep the latest
-            del _CONDITIONING[next(iter(_CONDITIONING))]
-        _CONDITIONING[key] = _conditioning(p_G, n_G, rank_rtol)
-    return _CONDITIONING[key]
+    key = array_key(p_G, n_G, float(rank_rtol))
+    known = _CONDITIONING.get(key)
+    return known if known is not None else _CONDITIONING.put(key, _conditioning(p_G, n_G, rank_rtol))
 
 
 #: :func:`conditioning` of the latest grasps, by the exact bytes of their cups (a sweep asks it per case).
-_CONDITIONING: dict[tuple, float] = {}
+_CONDITIONING = Recent(64)
 
 
 def _conditioning(p_G: np.ndarray, n_G: np.ndarray, rank_rtol: float) -> float:

@@ -12,6 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..problem import equilibrium_matrix
+from ..recent import Recent, array_key
 from .constants import RANK_RTOL
 
 
@@ -100,8 +101,8 @@ def reduce_geometry(p_G: np.ndarray, n_G: np.ndarray, mu: float) -> ReducedGeome
 #: Reduced geometries of the latest grasps, by the exact bytes of their cups and friction: a sweep or a
 #: retiming solves one grasp under many motions, and the reduction (an SVD, two solves, the cold
 #: start) depends on the grasp alone. A hit is the very result a new reduction would give.
-_RECENT: dict[tuple, ReducedGeometry] = {}
 RECENT_GRASPS = 64
+_RECENT = Recent(RECENT_GRASPS)
 
 
 def reduce_geometry_many(p_G: np.ndarray, n_G: np.ndarray, mu) -> list[ReducedGeometry]:
@@ -123,14 +124,12 @@ def reduce_geometry_many(p_G: np.ndarray, n_G: np.ndarray, mu) -> list[ReducedGe
     n_G = np.asarray(n_G, dtype=float)
     B = len(p_G)
     mus = np.broadcast_to(np.asarray(mu, dtype=float), (B,))
-    keys = [(float(mus[b]), p_G[b].shape, p_G[b].tobytes(), n_G[b].tobytes()) for b in range(B)]
+    keys = [array_key(float(mus[b]), p_G[b], n_G[b]) for b in range(B)]
     out: list = [_RECENT.get(k) for k in keys]
     todo = np.array([b for b in range(B) if out[b] is None], dtype=int)
     if len(todo):
         for b, rg in zip(todo, _reduce_many(p_G[todo].copy(), n_G[todo].copy(), mus[todo])):
-            out[b] = _RECENT[keys[b]] = rg
-        for old in list(_RECENT)[:max(0, len(_RECENT) - RECENT_GRASPS)]:
-            del _RECENT[old]
+            out[b] = _RECENT.put(keys[b], rg)
     return out
 
 
