@@ -10,19 +10,19 @@ sequence body -> grasp -> kinematics -> wrench is written once.
 from __future__ import annotations
 
 from dataclasses import dataclass, replace
-from typing import Callable
+from typing import Callable, Sequence
 
 import numpy as np
 
 from .contact import ContactSettings, least_squeeze_forces
 from .defaults import DEFAULT_SOLVER, ILL_CONDITIONED_RATIO, PROGRESS_CHUNK_STEPS
-from .exceptions import CannotHoldError
+from .exceptions import CannotHoldError, PolypusError
 from .geometry.bodies import Body
 from .gripper.closure import Grasp
 from .gripper.model import Gripper
 from .motion.kinematics import Kinematics
 from .mvf.problem import MVFSolution, conditioning, required_wrench
-from .mvf.registry import resolve_solver, solve_mvf
+from .mvf.registry import check_mu, resolve_solver, solve_mvf
 from .scenario.build import build_body, build_contact, build_grasp, build_gripper, build_kinematics
 from .scenario.schema import Scenario
 
@@ -266,6 +266,68 @@ def solve_prepared(
         solution = least_squeeze_forces(grasp.active_p_G, grasp.active_n_G, prepared.mu, prepared.wrench, solution)
     return ScenarioResult(prepared.scenario.name, prepared.kinematics, grasp, solution, name,
                           conditioning(grasp.active_p_G, grasp.active_n_G), contact.describe())
+
+
+#: Most steps the fast solver takes in one call of :func:`solve_prepared_many` (its arrays stay in the caches).
+MANY_CHUNK_STEPS = 40_000
+
+
+def solve_prepared_many(prepared: Sequence[Prepared], solver: str = DEFAULT_SOLVER
+                        ) -> list[ScenarioResult | PolypusError]:
+    """:func:`solve_prepared` of each scenario, the fast solver's in a few calls; a case that fails is its error.
+
+    The scenarios that the fast solver takes on the paper's contact model are
+    solved together, grouped by cup count, in calls of at most
+    :data:`MANY_CHUNK_STEPS` steps: one reduction, one projection and one
+    unscaling per call instead of one per scenario. The driver starts every
+    grasp cold (its warm paths follow one grasp's steps), and every other
+    operation is per step or per grasp, so each result is the one
+    :func:`solve_prepared` gives, bit for bit. The others are solved one by one.
+    """
+    name = resolve_solver(solver)
+    out: list[ScenarioResult | PolypusError | None] = [None] * len(prepared)
+    batched: dict[int, list[tuple[int, ContactSettings]]] = {}
+    for i, p in enumerate(prepared):
+        try:
+            check_active(p.grasp, p.scenario.name)
+            contact = build_contact(p.scenario)
+            if name == "fast" and contact.same_as_paper_model(p.grasp.active_n_G):
+                check_mu(p.mu)
+                batched.setdefault(len(p.grasp.active_p_G), []).append((i, contact))
+            else:
+                out[i] = solve_prepared(p, name, contact=contact)
+        except PolypusError as exc:
+            out[i] = exc
+    for group in batched.values():
+        for chunk in _step_chunks(group, [len(prepared[i].wrench) for i, _ in group]):
+            _solve_fast_chunk([prepared[i] for i, _ in chunk], [c for _, c in chunk], out, [i for i, _ in chunk])
+    return out  # type: ignore[return-value]
+
+
+def _step_chunks(items: list, steps: list[int]) -> list[list]:
+    """Consecutive runs of ``items`` of at most :data:`MANY_CHUNK_STEPS` steps (at least one item each)."""
+    chunks, current, total = [], [], 0
+    for item, n in zip(items, steps):
+        if current and total + n > MANY_CHUNK_STEPS:
+            chunks.append(current)
+            current, total = [], 0
+        current.append(item)
+        total += n
+    return chunks + ([current] if current else [])
+
+
+def _solve_fast_chunk(prepared: list[Prepared], contacts: list[ContactSettings], out: list, where: list[int]) -> None:
+    """One call of the fast solver for scenarios of equal cup count on the paper's model; results into ``out``."""
+    from .mvf.fast import solve_mvf_fast_many
+
+    grasps = [p.grasp for p in prepared]
+    sols = solve_mvf_fast_many(np.stack([np.asarray(g.active_p_G, dtype=float) for g in grasps]),
+                               np.stack([np.asarray(g.active_n_G, dtype=float) for g in grasps]),
+                               np.array([p.mu for p in prepared], dtype=float),
+                               [np.atleast_2d(np.asarray(p.wrench, dtype=float)) for p in prepared])
+    for i, p, g, sol, contact in zip(where, prepared, grasps, sols, contacts):
+        out[i] = ScenarioResult(p.scenario.name, p.kinematics, g, sol, "fast",
+                                conditioning(g.active_p_G, g.active_n_G), contact.describe())
 
 
 def solve_scenario(

@@ -1,6 +1,8 @@
 """The result store: chunks appended atomically, resumable, never a duplicated row."""
 
 import pandas as pd
+import pyarrow as pa
+import pyarrow.parquet as pq
 import pytest
 
 from polypus.files.resultstore import ResultStore
@@ -72,13 +74,28 @@ def test_a_failed_write_leaves_nothing_under_the_final_name(tmp_path, monkeypatc
     store = ResultStore(tmp_path / "r.parquet")
     store.append(rows(["a"]))
 
-    def boom(self, path, **kw):
+    def boom(table, path, **kw):
         open(path, "wb").write(b"PAR1 partial")
         raise OSError("disk full")
 
-    monkeypatch.setattr(pd.DataFrame, "to_parquet", boom)
+    monkeypatch.setattr(pq, "write_table", boom)
     with pytest.raises(OSError):
         store.consolidate()
     assert not store.path.exists()
     assert [p.name for p in store.parts_dir.iterdir() if p.name.endswith(".tmp")] == []
     assert len(store.part_files()) == 1  # the finished part is still there for the next run
+
+
+def test_arrow_chunks_and_row_chunks_meet_in_one_table(tmp_path):
+    store = ResultStore(tmp_path / "r.parquet")
+    store.append(pa.table({"case_id": ["b", "a"], "steps": pa.array([3, 4], type=pa.int64()),
+                           "first_infeasible_time_s": pa.nulls(2)}))
+    store.append(pa.table({"case_id": ["a", "c"], "steps": pa.array([None, 2.5], type=pa.float64())}))
+    store.append([{"case_id": "d", "first_infeasible_time_s": 0.25, "note": "x"}])
+    assert len(store.part_files()) == 3
+    store.consolidate(order=["a", "b", "c", "d"])
+    df = pd.read_parquet(store.path)
+    assert list(df.columns) == ["case_id", "steps", "first_infeasible_time_s", "note"]
+    assert list(df["case_id"]) == ["a", "b", "c", "d"]
+    assert df["steps"].dtype == float and df["steps"].tolist()[:3] == [4.0, 3.0, 2.5]  # "a" from the first part
+    assert df["first_infeasible_time_s"].isna().tolist() == [True, True, True, False]

@@ -3,7 +3,8 @@
 import numpy as np
 import pytest
 
-from polypus.scenario.files import load_scenario
+from polypus.mvf.recent import Recent
+from polypus.scenario.files import load_scenario, parse_scenario, read_scenario_toml
 from polypus.studies import case_cache
 from polypus.studies.case_cache import CaseCache, _Motions
 from polypus.studies.sweep import parse_sweep, solve_batch
@@ -22,17 +23,25 @@ def _rows(cases, solver):
 
 
 def test_cases_from_the_cache_are_the_cases_solved_afresh(monkeypatch):
-    """A batch solved with the worker's motions cached, again with them cached by the first run, and
-    every case alone with nothing cached: the same rows to the last bit."""
+    """A batch solved with the worker's motions and grasps cached, again with them cached by the first run,
+    and every case alone with nothing cached: the same rows to the last bit."""
     cases = _sweep("fast").cases
-    monkeypatch.setattr(case_cache, "MOTIONS", _Motions())
+    _forget(monkeypatch)
     first, second = _rows(cases, "fast"), _rows(cases, "fast")
     assert len(case_cache.MOTIONS._entries) == 3  # one per duration: the friction does not change the motion
+    assert len(case_cache.GRASPS) == 1 and len(case_cache.BODIES) == 1  # one box, one grasp of it
     alone = []
     for case in cases:
-        monkeypatch.setattr(case_cache, "MOTIONS", _Motions())
+        _forget(monkeypatch)
         alone += _rows([case], "fast")
     assert first == second == alone
+
+
+def _forget(monkeypatch) -> None:
+    """A worker with nothing cached yet."""
+    monkeypatch.setattr(case_cache, "MOTIONS", _Motions())
+    monkeypatch.setattr(case_cache, "BODIES", Recent(case_cache.CACHED_GRASPS))
+    monkeypatch.setattr(case_cache, "GRASPS", Recent(case_cache.CACHED_GRASPS))
 
 
 def test_the_cached_fast_sweep_agrees_with_the_reference():
@@ -54,3 +63,14 @@ def test_motions_are_bounded_and_read_from_files_never_cached():
     cache = CaseCache(_Motions())
     cache.prepare(path_motion)
     assert not cache._motions._entries
+
+
+def test_bodies_read_from_a_mesh_file_are_kept_by_the_batch_only(monkeypatch):
+    _forget(monkeypatch)
+    data, _ = read_scenario_toml("paper-prism-location1")
+    mesh = parse_scenario({**data, "body": {"type": "mesh", "file": "l-prism", "mass_kg": 5.0}})
+    cache = CaseCache(_Motions())
+    first = cache.prepare(mesh)
+    assert cache.prepare(mesh).grasp is first.grasp  # the batch's own
+    assert len(case_cache.GRASPS) == len(case_cache.BODIES) == 0  # the file may change before the next sweep
+    assert CaseCache(_Motions()).prepare(mesh).grasp is not first.grasp

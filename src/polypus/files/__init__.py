@@ -1,5 +1,5 @@
 """Files polypus writes and reads besides scenarios: atomic outputs, exports, the
-sweep result store (:mod:`.resultstore`, imported on its own: it needs pandas), trajectory CSVs. Nothing here knows how the MVF is solved."""
+sweep result store (:mod:`.resultstore`, imported on its own: it needs pyarrow), trajectory CSVs. Nothing here knows how the MVF is solved."""
 
 from .atomic import atomic_path
 from .export import write_json, write_series_csv

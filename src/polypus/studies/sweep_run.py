@@ -19,7 +19,8 @@ from typing import Callable, Iterable
 
 from ..files.resultstore import ResultStore
 from ..mvf.registry import resolve_solver
-from .sweep import Case, Sweep, SweepError, load_sweep, solve_batch
+from .sweep import Case, Sweep, SweepError, load_sweep
+from .sweep_rows import solve_batch_table
 
 
 
@@ -54,6 +55,7 @@ def open_client(scheduler: str | None = None, workers: int | None = None):
     (default: one per core). Returns ``(client, cluster)``; ``cluster`` is
     ``None`` for a remote scheduler.
     """
+    import dask
     from distributed import Client, LocalCluster
 
     if scheduler:
@@ -61,9 +63,30 @@ def open_client(scheduler: str | None = None, workers: int | None = None):
     n = workers or os.cpu_count() or 1
     if n < 1:
         raise SweepError(f"--workers must be >= 1, got {n}")
-    cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
-                           dashboard_address=None, silence_logs=40)
+    with dask.config.set(LOCAL_WORKER_CONFIG | {"distributed.nanny.pre-spawn-environ": _worker_environ()}):
+        cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
+                               dashboard_address=None, silence_logs=40)
     return Client(cluster), cluster
+
+
+#: Dask settings of the local cluster's workers: no statistical profiler sampling the solving thread every 10 ms.
+LOCAL_WORKER_CONFIG = {"distributed.worker.profile.enabled": False}
+
+
+def _worker_environ() -> dict:
+    """Dask's environment for a worker process, less ``MALLOC_TRIM_THRESHOLD_``.
+
+    Dask sets it (64 KiB) so that a worker hands freed memory back to the
+    system at once; setting it also fixes glibc's mmap threshold at 128 KiB,
+    so every array of a batch above that (a few MB each) is mapped and
+    unmapped again, page by page: the cases then take 1.5 times as long. A
+    sweep's worker holds one batch at a time, a few MB.
+    """
+    import dask
+
+    environ = dict(dask.config.get("distributed.nanny.pre-spawn-environ", default={}) or {})
+    environ.pop("MALLOC_TRIM_THRESHOLD_", None)
+    return environ
 
 
 def run_sweep(
@@ -96,13 +119,13 @@ def run_sweep(
     solver = resolve_solver(sweep.spec.solver)
     groups = batches(todo, batch_size or sweep.spec.batch_size)
     keys = [f"polypus-sweep-{g[0].case_id}-{len(g)}" for g in groups]
-    futures = [client.submit(solve_batch, g, solver, sweep.cups, key=k, pure=False)
+    futures = [client.submit(solve_batch_table, g, solver, sweep.cups, key=k, pure=False)
                for g, k in zip(groups, keys)]
     failed = 0
     try:
         for fut in as_completed(futures):
             try:
-                rows = fut.result()
+                rows = fut.result()  # one Arrow table per batch
             except Exception:  # noqa: BLE001 - e.g. KilledWorker: cases stay unstored, resumable
                 failed += 1
                 continue
@@ -187,7 +210,7 @@ def sweep_benchmark(
     """
     import tempfile
 
-    import pandas as pd
+    import pyarrow.compute as pc
 
     path = Path(sweep) if str(sweep).endswith(".toml") else builtin_sweep_path(str(sweep))
     loaded = load_sweep(path)
@@ -202,7 +225,7 @@ def sweep_benchmark(
             client, cluster = open_client(workers=n)
             try:
                 t_warm = time.perf_counter()
-                client.run(solve_batch, loaded.cases[:1], solver)  # every worker compiles once
+                client.run(solve_batch_table, loaded.cases[:1], solver)  # every worker compiles once
                 warmup = time.perf_counter() - t_warm
                 result_path = Path(tmp) / f"bench-{n}.parquet"
                 run = run_sweep(loaded, result_path, client, batch_size=batch_size)
@@ -210,7 +233,7 @@ def sweep_benchmark(
                 client.close()
                 if cluster is not None:
                     cluster.close()
-            steps = int(pd.read_parquet(result_path, columns=["steps"])["steps"].fillna(0).sum())
+            steps = int(pc.sum(ResultStore(result_path).read_table().column("steps")).as_py() or 0)
             out.append({"workers": n, "cases": run.solved, "steps": steps, "elapsed_s": run.elapsed_s,
                         "cases_per_s": run.solved / run.elapsed_s, "steps_per_s": steps / run.elapsed_s,
                         "warmup_s": warmup, "solver": solver})
