@@ -19,8 +19,6 @@ from polypus.studies.sweep_run import builtin_sweep_path, open_client, run_sweep
 
 #: Coarse, short cases: about 0.05-0.1 s each with the reference solver.
 FAST_SET = {"dt_s": 0.02, "motion.hold_before_s": 0.0, "motion.hold_after_s": 0.0}
-COMPARED = ["case_id", "ok", "feasible", "reason", "peak_mvf_N", "peak_time_s", "peak_theta_deg",
-            "final_mvf_N", "active_cups", "steps"]
 
 
 def small_sweep(n_mu: int = 4, n_T: int = 3, **extra) -> dict:
@@ -129,7 +127,9 @@ def test_a_grasp_that_cannot_hold_is_a_row_not_an_abort():
 
 def test_killed_worker_mid_sweep_loses_and_duplicates_nothing(tmp_path):
     sweep = parse_sweep(small_sweep(6, 3))  # 18 cases
-    serial = pd.DataFrame(solve_batch(sweep.cases, "reference"))
+    serial = pd.DataFrame(solve_batch(sweep.cases, "reference", sweep.cups))
+    serial.to_parquet(tmp_path / "serial.parquet", index=False)  # as the result store wrote plain rows
+    serial = pd.read_parquet(tmp_path / "serial.parquet").drop(columns="solve_s")
     client, cluster = open_client(workers=2)
     killed = []
     try:
@@ -151,7 +151,7 @@ def test_killed_worker_mid_sweep_loses_and_duplicates_nothing(tmp_path):
     df = pd.read_parquet(tmp_path / "r.parquet")
     assert len(df) == len(sweep.cases) and df["case_id"].is_unique
     assert list(df["case_id"]) == [c.case_id for c in sweep.cases]
-    pd.testing.assert_frame_equal(df[COMPARED].reset_index(drop=True), serial[COMPARED], check_dtype=False)
+    pd.testing.assert_frame_equal(df.drop(columns="solve_s"), serial, check_exact=True)  # every column, its type
     assert not (tmp_path / "r.parquet.parts").exists()
 
 

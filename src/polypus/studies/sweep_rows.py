@@ -13,7 +13,10 @@ Dask worker pickles as a few buffers and the result store writes as it is:
   ``pandas.DataFrame(rows).to_parquet`` gave those rows (a float column with
   gaps is a float column with nulls, an integer one with gaps a float one, a
   column without any value the null type), so the stored file reads back as
-  the plain path's does.
+  the plain path's does. The columns come in one order, a row's of the plain
+  path (whose own order follows the first row of each batch: inputs that the
+  first case of a ``cases`` sweep lacks came last), and a column that the
+  plain path leaves out of a batch where every case failed is there, null.
 
 A case's ``solve_s`` is its own preparation and row time plus its share, by
 steps, of the batch's solver calls.
@@ -87,7 +90,7 @@ def _solve_rows(cases: list[Case], solver: str, cups: CupChoice | None, cache: C
         t = time.perf_counter()
         row = _failure_values(case, outcome) if isinstance(outcome, str) else _result_values(outcome)
         if cups is not None:
-            row.update(cups.columns(row["peak_mvf_N"]))
+            row.update(cups.columns(row["peak_mvf_N"] if row["ok"] else None))
             if cups.retime is not None:
                 row.update(_retime_columns(case, cups, solver) if row["feasible"] else
                            {"retime_motion_time_s": None, "retime_total_time_s": None,
@@ -108,9 +111,10 @@ def _prepare(case: Case, cache: CaseCache) -> Prepared | str:
 
 
 def _failure_values(case: Case, reason: str) -> dict[str, Any]:
-    return {"ok": False, "feasible": False, "reason": reason, "peak_mvf_N": None, "peak_time_s": None,
-            "peak_theta_deg": None, "final_mvf_N": None, "first_infeasible_time_s": None, "active_cups": None,
-            "steps": None, "curve_t_s": None, "curve_mvf_N": None,
+    """A failed case's values: the numbers the plain path's row lacks are NaN (``None`` is a result's "none")."""
+    missing = dict.fromkeys(("peak_mvf_N", "peak_time_s", "peak_theta_deg", "final_mvf_N",
+                             "first_infeasible_time_s", "active_cups", "steps"), math.nan)
+    return {"ok": False, "feasible": False, "reason": reason, **missing, "curve_t_s": None, "curve_mvf_N": None,
             "contact": (case.data.get("contact") or {}).get("model") or "rigid"}
 
 
@@ -157,14 +161,18 @@ def _table(cases: list[Case], values: dict[str, list], cups: CupChoice | None, s
 
 
 def _column(values: list, kind: str):
-    """One column with the type pandas gave it: ``None`` a null, all ``None`` the null type."""
+    """One column with the type pandas gave the plain path's rows.
+
+    ``None`` and NaN are nulls; a column of ``None`` only has the null type (pandas: an object column of
+    ``None``), one with a NaN (a value a failed case's row lacks) the float type, as do integers with a gap.
+    """
     import pyarrow as pa
 
     if all(v is None for v in values):
         return pa.nulls(len(values))
     if kind == "list":
         return _list_column(values)
-    if kind == "int" and any(v is None for v in values):
+    if kind == "int" and any(v is None or v != v for v in values):
         kind = "float"
     types = {"bool": pa.bool_(), "str": pa.large_string(), "float": pa.float64(), "int": pa.int64()}
     return pa.array(values, type=types[kind], from_pandas=True)

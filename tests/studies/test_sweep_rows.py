@@ -1,0 +1,94 @@
+"""A batch solved together, in columns, against the plain path (one case after the other, one dict each)."""
+
+import io
+
+import pandas as pd
+import pyarrow.parquet as pq
+import pytest
+
+from polypus.studies import case_cache, sweep_rows
+from polypus.studies.case_cache import _Motions
+from polypus.studies.sweep import load_sweep, parse_sweep, solve_batch
+from polypus.studies.sweep_rows import solve_batch_table
+from polypus.studies.sweep_run import builtin_sweep_path
+
+FAST_SET = {"dt_s": 0.01, "motion.hold_before_s": 0.0, "motion.hold_after_s": 0.05}
+
+
+def _stored(rows_or_table):
+    """What the result store's file reads back as: the plain path's rows as it wrote them, or the table."""
+    buffer = io.BytesIO()
+    if isinstance(rows_or_table, list):
+        pd.DataFrame(rows_or_table).to_parquet(buffer, index=False)
+    else:
+        pq.write_table(rows_or_table, buffer)
+    buffer.seek(0)
+    schema = pq.read_schema(io.BytesIO(buffer.getvalue())).remove_metadata()
+    return pd.read_parquet(buffer).drop(columns="solve_s"), schema.remove(schema.get_field_index("solve_s"))
+
+
+def _fresh(monkeypatch) -> None:
+    monkeypatch.setattr(case_cache, "MOTIONS", _Motions())
+
+
+def test_the_benchmark_sweep_in_columns_is_the_plain_rows_bit_for_bit(monkeypatch):
+    """Sixty cases of ``box-mu-T`` (four solver calls of 40,000 steps, two sub-batches): same columns,
+    types, order and values, the fast solver's to the last bit."""
+    sweep = load_sweep(builtin_sweep_path("box-mu-T"))
+    cases = sweep.cases[:60]
+    monkeypatch.setattr(sweep_rows, "SUB_BATCH_CASES", 40)
+    _fresh(monkeypatch)
+    plain, plain_schema = _stored(solve_batch(cases, "fast", sweep.cups))
+    _fresh(monkeypatch)
+    table, table_schema = _stored(solve_batch_table(cases, "fast", sweep.cups))
+    assert table_schema == plain_schema
+    pd.testing.assert_frame_equal(table, plain, check_exact=True)
+    assert plain["feasible"].all() and len(plain) == 60
+
+
+def test_failures_other_models_and_cup_counts_are_the_plain_rows():
+    """An invalid case, a grasp that cannot hold, other cup counts (their own solver
+    call) and other contact models (one case at a time): the plain path's values; the columns in one
+    fixed order (the plain path's follows the first row of each batch)."""
+    sweep = parse_sweep({"base": "paper-box-mu0.6", "mode": "cases", "set": FAST_SET,
+                         "cases": [{"mu": 0.0}, {"mu": 0.6}, {"gripper.fingers": 1, "gripper.phalanxes": 1},
+                                   {"gripper.phalanxes": 1}, {"mu": 0.02}, {"contact.model": "compliant"},
+                                   {"contact.model": "stable"}, {"body.mass_kg": 2.0, "mu": 0.9}]})
+    plain, _ = _stored(solve_batch(sweep.cases, "fast", sweep.cups))
+    table, schema = _stored(solve_batch_table(sweep.cases, "fast", sweep.cups))
+    assert list(table.columns[:5]) == ["case_id", "case_index", "mu", "gripper.fingers", "gripper.phalanxes"]
+    pd.testing.assert_frame_equal(table, plain[table.columns], check_exact=True)
+    assert table["ok"].tolist() == [False] + [True] * 7
+    assert table["feasible"].tolist() == [False, True, False, True, True, True, True, True]
+    assert table["contact"][5].startswith("compliant")
+    assert schema.field("active_cups").type == "double"  # an integer column with a gap: floats, as pandas did
+
+
+def test_retimed_rows_are_the_plain_rows():
+    sweep = parse_sweep({"base": "paper-box-mu0.6", "mode": "cases", "set": FAST_SET,
+                         "retime": {"cup": "festo-vasb-30", "safety": 1.0, "grid_points": 40},
+                         "cases": [{"gripper.fingers": 2, "gripper.phalanxes": 3},
+                                   {"gripper.fingers": 1, "gripper.phalanxes": 1}]})
+    plain, plain_schema = _stored(solve_batch(sweep.cases, "fast", sweep.cups))
+    table, table_schema = _stored(solve_batch_table(sweep.cases, "fast", sweep.cups))
+    assert table_schema == plain_schema
+    pd.testing.assert_frame_equal(table, plain, check_exact=True)
+    assert table["retime_motion_time_s"].notna().tolist() == [True, False]
+    assert table["retime_reason"].tolist() == ["", "cannot hold"]
+
+
+def test_without_a_cup_choice_and_with_the_reference_solver():
+    sweep = parse_sweep({"base": "paper-box-mu0.6", "set": FAST_SET, "vary": {"mu": [0.0, 0.5, 1.0]}})
+    plain, plain_schema = _stored(solve_batch(sweep.cases, "reference"))
+    table, table_schema = _stored(solve_batch_table(sweep.cases, "reference"))
+    assert "selected_cup" not in table.columns
+    pd.testing.assert_frame_equal(table, plain[table.columns], check_exact=True)
+    assert table["solver"].tolist() == ["reference"] * 3
+
+
+@pytest.mark.parametrize("n", [0, 1])
+def test_small_batches(n):
+    sweep = load_sweep(builtin_sweep_path("box-mu-T"))
+    table = solve_batch_table(sweep.cases[:n], "fast", sweep.cups)
+    assert table.num_rows == n and table.column_names[:2] == ["case_id", "case_index"]
+    assert table.column_names[-2:] == ["solver", "solve_s"]
