@@ -2,6 +2,7 @@
 
 import io
 
+import numpy as np
 import pandas as pd
 import pyarrow.parquet as pq
 import pytest
@@ -92,3 +93,11 @@ def test_small_batches(n):
     table = solve_batch_table(sweep.cases[:n], "fast", sweep.cups)
     assert table.num_rows == n and table.column_names[:2] == ["case_id", "case_index"]
     assert table.column_names[-2:] == ["solver", "solve_s"]
+
+
+def test_curve_steps_are_the_plain_paths():
+    for n in (1, 2, 399, 400, 401, 805, 1508, 4000):
+        stride = max(1, -(-n // sweep_rows.CURVE_POINTS))
+        for peak in {p for p in (0, 1, n // 3, n - 2, n - 1) if 0 <= p < n}:
+            plain = np.unique(np.r_[np.arange(0, n, stride), peak, n - 1])
+            np.testing.assert_array_equal(sweep_rows._curve_indices(n, peak), plain)

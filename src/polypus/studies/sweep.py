@@ -66,7 +66,7 @@ OUTPUT_COLUMNS = ("case_id", "case_index", "ok", "feasible", "reason", "peak_mvf
 RETIME_COLUMNS = OUTPUT_COLUMNS[-3:]
 
 #: Default number of cases solved by one Dask task.
-DEFAULT_BATCH_SIZE = 25
+DEFAULT_BATCH_SIZE = 100
 
 #: Most cases one sweep may expand to (each holds a copy of the scenario's data): split a larger one.
 MAX_SWEEP_CASES = 100_000

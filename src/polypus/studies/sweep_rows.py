@@ -119,28 +119,37 @@ def _failure_values(case: Case, reason: str) -> dict[str, Any]:
 
 
 def _result_values(result: ScenarioResult) -> dict[str, Any]:
-    """:func:`.sweep._result_row`'s values, from the same properties, the curve kept as arrays."""
-    mvf = result.solution.mvf_N
-    feasible = result.feasible
-    first = result.first_infeasible_time_s
-    stride = max(1, math.ceil(len(mvf) / CURVE_POINTS))
-    idx = np.unique(np.r_[np.arange(0, len(mvf), stride), result.peak_index, len(mvf) - 1])
-    final = result.final_mvf_N
+    """:func:`.sweep._result_row`'s values, by the same expressions, the peak found once, the curve as arrays."""
+    mvf, feasible_steps = result.solution.mvf_N, result.solution.feasible
+    k = result.kinematics
+    feasible = bool(feasible_steps.all())
+    first = None if feasible else float(k.t_s[np.flatnonzero(~feasible_steps)[0]])
+    peak = int(np.argmax(mvf))
+    final = float(mvf[-1])
+    idx = _curve_indices(len(mvf), peak)
     return {
         "ok": True,
         "feasible": feasible,
         "reason": "" if feasible else f"cannot hold from t = {first:.4f} s",
-        "peak_mvf_N": result.peak_mvf_N if feasible else None,
-        "peak_time_s": result.peak_time_s if feasible else None,
-        "peak_theta_deg": result.peak_theta_deg if feasible else None,
+        "peak_mvf_N": float(mvf[peak]) if feasible else None,
+        "peak_time_s": float(k.t_s[peak]) if feasible else None,
+        "peak_theta_deg": float(np.rad2deg(k.theta_rad[peak])) if feasible else None,
         "final_mvf_N": final if np.isfinite(final) else None,
         "first_infeasible_time_s": first,
         "active_cups": len(result.grasp.active_indices),
-        "steps": len(result.kinematics),
-        "curve_t_s": result.kinematics.t_s[idx],
+        "steps": len(k),
+        "curve_t_s": k.t_s[idx],
         "curve_mvf_N": mvf[idx],
         "contact": result.contact,
     }
+
+
+def _curve_indices(n: int, peak: int) -> np.ndarray:
+    """The steps of the stored curve: every ``stride``-th, the peak and the last (sorted, once each)."""
+    stride = max(1, math.ceil(n / CURVE_POINTS))
+    extra = sorted({i for i in (peak, n - 1) if i % stride})
+    grid = np.arange(0, n, stride)
+    return np.sort(np.concatenate([grid, extra])) if extra else grid
 
 
 def _table(cases: list[Case], values: dict[str, list], cups: CupChoice | None, solver: str):
