@@ -24,7 +24,8 @@ any scenario file, and solved along its trajectory. A case that cannot be
 built or solved (an invalid combination, a grasp that cannot hold) is a row
 with its reason, never an abort of the sweep.
 
-Running the cases (on Dask, resumable) is :mod:`.sweep_run`.
+Running the cases (on Dask, resumable) is :mod:`.sweep_run`; a batch solved together, its rows
+built in columns, :mod:`.sweep_rows`.
 """
 
 from __future__ import annotations
@@ -391,9 +392,10 @@ def solve_case(case: Case, solver: str, cache: CaseCache | None = None):
 
 
 def solve_batch(cases: list[Case], solver: str, cups: "CupChoice | None" = None) -> list[dict]:
-    """Solve a batch of cases; one row per case, failures included.
+    """Solve a batch of cases one after the other; one row (a dict) per case, failures included.
 
-    Runs on a Dask worker. With the ``"fast"`` solver the compiled kernels use
+    The plain path: a sweep's workers run :func:`.sweep_rows.solve_batch_table`, the same rows
+    solved together and built in columns (tested against this). With the ``"fast"`` solver the compiled kernels use
     one thread: the parallelism is Dask's, one worker process per core.
     With ``cups``, each row also names the smallest catalogued cup that holds
     its peak MVF with the safety factor (empty where none does).

@@ -2,9 +2,11 @@
 
 A local cluster (one single-threaded worker process per core) by default, or
 a running cluster given by its scheduler address, through the same code path.
-Cases are grouped in batches; every finished batch is appended to a
-:class:`polypus.files.resultstore.ResultStore`, so an interrupted sweep resumes
-by running the same command again.
+Cases are grouped in batches (one Dask task each, 100 cases by default); a
+batch comes back as one Arrow table (:func:`.sweep_rows.solve_batch_table`),
+and every finished batch is appended to a
+:class:`polypus.files.resultstore.ResultStore` as it arrives, so an
+interrupted sweep resumes by running the same command again.
 """
 
 from __future__ import annotations
