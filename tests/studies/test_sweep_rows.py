@@ -7,6 +7,7 @@ import pandas as pd
 import pyarrow.parquet as pq
 import pytest
 
+from polypus import pipeline
 from polypus.studies import case_cache, sweep_rows
 from polypus.studies.case_cache import _Motions
 from polypus.studies.sweep import load_sweep, parse_sweep, solve_batch
@@ -33,7 +34,7 @@ def _fresh(monkeypatch) -> None:
 
 
 def test_the_benchmark_sweep_in_columns_is_the_plain_rows_bit_for_bit(monkeypatch):
-    """Sixty cases of ``box-mu-T`` (four solver calls of 40,000 steps, two sub-batches): same columns,
+    """Sixty cases of ``box-mu-T`` (two sub-batches, three solver calls of at most 40,000 steps): same columns,
     types, order and values, the fast solver's to the last bit."""
     sweep = load_sweep(builtin_sweep_path("box-mu-T"))
     cases = sweep.cases[:60]
@@ -41,7 +42,11 @@ def test_the_benchmark_sweep_in_columns_is_the_plain_rows_bit_for_bit(monkeypatc
     _fresh(monkeypatch)
     plain, plain_schema = _stored(solve_batch(cases, "fast", sweep.cups))
     _fresh(monkeypatch)
+    calls = []
+    solve_chunk = pipeline._solve_fast_chunk
+    monkeypatch.setattr(pipeline, "_solve_fast_chunk", lambda p, *a: calls.append(len(p)) or solve_chunk(p, *a))
     table, table_schema = _stored(solve_batch_table(cases, "fast", sweep.cups))
+    assert calls == [27, 13, 20]
     assert table_schema == plain_schema
     pd.testing.assert_frame_equal(table, plain, check_exact=True)
     assert plain["feasible"].all() and len(plain) == 60
