@@ -1,25 +1,37 @@
 # Two entry points on a fresh machine: `make run` (the paper's scenarios) and `make test`.
+# `run` installs only what `polypus reproduce` needs (the base dependencies); `test` adds the dev extra.
+# The packages come through uv (from PyPI, into the venv): about 25 s where pip takes about 2 min on a
+# machine with no cache; pip if uv cannot be had or fails (no network to PyPI, say).
 PYTHON ?= python3
 VENV   ?= .venv
 BIN     = $(VENV)/bin
+UV      = $(BIN)/uv pip install --python $(BIN)/python --quiet
+PIP     = $(BIN)/pip install --quiet
 
 .PHONY: run test bench install clean
 
-$(BIN)/polypus: pyproject.toml
+$(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
-	$(BIN)/pip install --quiet --upgrade pip
-	$(BIN)/pip install --quiet -e '.[dev]'
-	touch $(BIN)/polypus
+	$(PIP) uv || echo "uv not available: installing with pip"
 
-install: $(BIN)/polypus
+# One stamp per set of packages, each remade when pyproject.toml changes.
+$(VENV)/.installed-base: pyproject.toml | $(BIN)/python
+	$(UV) -e . || $(PIP) -e .
+	touch $@
 
-run: install
+$(VENV)/.installed-dev: pyproject.toml $(VENV)/.installed-base
+	$(UV) -e '.[dev]' || $(PIP) -e '.[dev]'
+	touch $@
+
+install: $(VENV)/.installed-base
+
+run: $(VENV)/.installed-base
 	$(BIN)/polypus reproduce --out polypus-results
 
-test: install
+test: $(VENV)/.installed-dev
 	$(BIN)/python -m pytest -q
 
-bench: install
+bench: $(VENV)/.installed-base
 	$(BIN)/python benchmarks/bench_solver.py
 
 clean:
