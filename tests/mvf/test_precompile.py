@@ -6,10 +6,12 @@ drifted from ``solve_chunk``'s calls would compile a second, unused overload and
 
 from __future__ import annotations
 
+import numba as nb
 import numpy as np
 
 from polypus.bench import scenario_problem
 from polypus.mvf.fast import solve_mvf_fast
+from polypus.mvf.fast.constants import JIT
 from polypus.mvf.fast.drivers import solve_chunk
 from polypus.mvf.fast.precompile import compile_in_parallel, ipm_signatures, warm_signatures
 
@@ -21,7 +23,11 @@ def _solved_once() -> None:
 
 
 def test_the_signatures_compiled_ahead_are_the_drivers_calls():
-    _solved_once()  # solve_chunk compiled (or loaded): its callees have the overloads it uses
+    _solved_once()
+    # solve_chunk loaded from numba's cache has its callees inside and leaves their dispatchers empty: a
+    # twin compiled outside the cache types its calls through them, which gives them the overloads it uses.
+    twin = nb.njit(**dict(JIT, cache=False))(solve_chunk.py_func)
+    twin.compile(solve_chunk.signatures[0])
     for kernel, sig in {**ipm_signatures(), **warm_signatures()}.items():
         before = dict(kernel.overloads)
         kernel.compile(sig)
