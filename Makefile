@@ -1,13 +1,15 @@
 # Two entry points on a fresh machine: `make run` (the paper's scenarios) and `make test`.
 # `run` installs only what `polypus reproduce` needs (the base dependencies); `test` adds the dev extra.
 # The packages come through uv (from PyPI, into the venv): about 25 s where pip takes about 2 min on a
-# machine with no cache; pip if uv cannot be had or fails (no network to PyPI, say). --compile-bytecode:
-# the .pyc files at install, as pip writes them (imports are twice as slow without, where Python is told
-# not to write them itself: PYTHONDONTWRITEBYTECODE).
+# machine with no cache; pip if uv cannot be had or fails (no network to PyPI, say). uv leaves the .pyc
+# files to Python's first imports, which never writes them where PYTHONDONTWRITEBYTECODE is set (then
+# every import compiles its sources: `polypus --help` 2.2x the processor time): `test`, which starts
+# many processes, has uv compile them all (--compile-bytecode, as pip does); `run` does not, its one
+# process would not earn that back (UV_COMPILE_BYTECODE=1 make run to have them).
 PYTHON ?= python3
 VENV   ?= .venv
 BIN     = $(VENV)/bin
-UV      = $(BIN)/uv pip install --python $(BIN)/python --quiet --compile-bytecode
+UV      = $(BIN)/uv pip install --python $(BIN)/python --quiet
 PIP     = $(BIN)/pip install --quiet
 
 .PHONY: run test bench install clean
@@ -22,7 +24,7 @@ $(VENV)/.installed-base: pyproject.toml | $(BIN)/python
 	touch $@
 
 $(VENV)/.installed-dev: pyproject.toml $(VENV)/.installed-base
-	$(UV) -e '.[dev]' || $(PIP) -e '.[dev]'
+	$(UV) --compile-bytecode -e '.[dev]' || $(PIP) -e '.[dev]'
 	touch $@
 
 install: $(VENV)/.installed-base
