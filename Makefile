@@ -1,25 +1,41 @@
 # Two entry points on a fresh machine: `make run` (the paper's scenarios) and `make test`.
+# `run` installs only what `polypus reproduce` needs (the base dependencies); `test` adds the dev extra.
+# The packages come through uv (from PyPI, into the venv): about 25 s where pip takes about 2 min on a
+# machine with no cache; pip if uv cannot be had or fails (no network to PyPI, say). uv leaves the .pyc
+# files to Python's first imports, which never writes them where PYTHONDONTWRITEBYTECODE is set (then
+# every import compiles its sources: `polypus --help` 2.2x the processor time): `test`, which starts
+# many processes, has uv compile them all (--compile-bytecode, as pip does); `run` does not, its one
+# process would not earn that back (UV_COMPILE_BYTECODE=1 make run to have them).
 PYTHON ?= python3
 VENV   ?= .venv
 BIN     = $(VENV)/bin
+UV      = $(BIN)/uv pip install --python $(BIN)/python --quiet
+PIP     = $(BIN)/pip install --quiet
 
 .PHONY: run test bench install clean
 
-$(BIN)/polypus: pyproject.toml
+$(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
-	$(BIN)/pip install --quiet --upgrade pip
-	$(BIN)/pip install --quiet -e '.[dev]'
-	touch $(BIN)/polypus
+	$(PIP) uv || echo "uv not available: installing with pip"
 
-install: $(BIN)/polypus
+# One stamp per set of packages, each remade when pyproject.toml changes.
+$(VENV)/.installed-base: pyproject.toml | $(BIN)/python
+	$(UV) -e . || $(PIP) -e .
+	touch $@
 
-run: install
+$(VENV)/.installed-dev: pyproject.toml $(VENV)/.installed-base
+	$(UV) --compile-bytecode -e '.[dev]' || $(PIP) -e '.[dev]'
+	touch $@
+
+install: $(VENV)/.installed-base
+
+run: $(VENV)/.installed-base
 	$(BIN)/polypus reproduce --out polypus-results
 
-test: install
+test: $(VENV)/.installed-dev
 	$(BIN)/python -m pytest -q
 
-bench: install
+bench: $(VENV)/.installed-base
 	$(BIN)/python benchmarks/bench_solver.py
 
 clean:
