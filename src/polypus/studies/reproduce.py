@@ -11,7 +11,7 @@ import numpy as np
 from ..contact.validation import paper_conclusions, validation_table
 from ..cups import load_catalogue
 from ..defaults import DEFAULT_SAFETY_FACTOR, DEFAULT_SOLVER, DEFAULT_VACUUM_KPA
-from ..mvf.registry import resolve_solver, solve_mvf
+from ..mvf.registry import solve_mvf
 from ..pipeline import ScenarioResult, prepare, solve_prepared
 from ..scenario.build import with_contact_model
 from ..scenario.files import builtin_names, load_scenario
@@ -102,10 +102,6 @@ def run_paper_scenarios(solver: str = DEFAULT_SOLVER,
                         contact: str | None = None) -> tuple[dict[str, ScenarioResult], list[ComparisonRow]]:
     """Solve every paper scenario (under the contact model ``contact``, default rigid); return the results
     and the comparison table."""
-    if resolve_solver(solver) == "fast":
-        from ..mvf.fast.precompile import compile_in_parallel  # numba: only for the fast solver
-
-        compile_in_parallel()  # a first run: the kernels on two cores (nothing if numba's cache has them)
     results: dict[str, ScenarioResult] = {}
     rows: list[ComparisonRow] = []
     for name in paper_scenario_names():
