@@ -24,7 +24,9 @@ import numba as nb
 import numpy as np
 
 from .constants import JIT
-from .lane_state import LANES
+from .lane_state import LANES, U
+
+L = LANES
 
 #: A Cholesky pivot below this fraction of its diagonal entry fails the lane.
 CHOL_RTOL = 1e-13
@@ -61,11 +63,11 @@ def max_step(x, dx, K, out):
     """``out[l]``: largest step keeping ``x + a dx`` in the cone, every lane."""
     L = LANES
     for l in range(L):
-        out[l] = -x[0, l] / dx[0, l] if dx[0, l] < 0.0 else np.inf
+        out[l] = -x[U(0 * L + l)] / dx[U(0 * L + l)] if dx[U(0 * L + l)] < 0.0 else np.inf
     for k in range(K):
         i = 1 + 3 * k
         for l in range(L):
-            a = _boundary_step(x[i, l], x[i + 1, l], x[i + 2, l], dx[i, l], dx[i + 1, l], dx[i + 2, l])
+            a = _boundary_step(x[U(i * L + l)], x[U((i + 1) * L + l)], x[U((i + 2) * L + l)], dx[U(i * L + l)], dx[U((i + 1) * L + l)], dx[U((i + 2) * L + l)])
             out[l] = min(out[l], a)
 
 
@@ -75,16 +77,16 @@ def nt_scaling(x, s, K, sc):
     L = LANES
     v, e, lam, ok = sc.v, sc.e, sc.lam, sc.ok
     for l in range(L):
-        x0 = x[0, l]
-        s0 = s[0, l]
+        x0 = x[U(0 * L + l)]
+        s0 = s[U(0 * L + l)]
         ok[l] = x0 > 0.0 and s0 > 0.0
-        e[0, l] = math.sqrt(s0 / x0)
-        lam[0, l] = math.sqrt(x0 * s0)
+        e[U(0 * L + l)] = math.sqrt(s0 / x0)
+        lam[U(0 * L + l)] = math.sqrt(x0 * s0)
     for k in range(K):
         i = 1 + 3 * k
         for l in range(L):
-            a0, a1, a2 = x[i, l], x[i + 1, l], x[i + 2, l]
-            b0, b1, b2 = s[i, l], s[i + 1, l], s[i + 2, l]
+            a0, a1, a2 = x[U(i * L + l)], x[U((i + 1) * L + l)], x[U((i + 2) * L + l)]
+            b0, b1, b2 = s[U(i * L + l)], s[U((i + 1) * L + l)], s[U((i + 2) * L + l)]
             na = math.sqrt(a1 * a1 + a2 * a2)
             nb_ = math.sqrt(b1 * b1 + b2 * b2)
             detx = (a0 - na) * (a0 + na)
@@ -100,13 +102,13 @@ def nt_scaling(x, s, K, sc):
             w2 = (sb2 - xb2) / (2.0 * gam)
             cv = 1.0 / math.sqrt(2.0 * (w0 + 1.0))
             v0, v1, v2 = (w0 + 1.0) * cv, w1 * cv, w2 * cv
-            v[k, 0, l], v[k, 1, l], v[k, 2, l] = v0, v1, v2
+            v[U((k * 3 + 0) * L + l)], v[U((k * 3 + 1) * L + l)], v[U((k * 3 + 2) * L + l)] = v0, v1, v2
             ek = math.sqrt(ss / sx)
-            e[k + 1, l] = ek
+            e[U((k + 1) * L + l)] = ek
             vx = v0 * a0 + v1 * a1 + v2 * a2
-            lam[i, l] = ek * (2.0 * v0 * vx - a0)
-            lam[i + 1, l] = ek * (2.0 * v1 * vx + a1)
-            lam[i + 2, l] = ek * (2.0 * v2 * vx + a2)
+            lam[U(i * L + l)] = ek * (2.0 * v0 * vx - a0)
+            lam[U((i + 1) * L + l)] = ek * (2.0 * v1 * vx + a1)
+            lam[U((i + 2) * L + l)] = ek * (2.0 * v2 * vx + a2)
 
 
 @nb.njit(**JIT)
@@ -116,17 +118,17 @@ def apply_W(u, out, K, sc, inverse):
     v, e = sc.v, sc.e
     sg = -1.0 if inverse else 1.0
     for l in range(L):
-        out[0, l] = u[0, l] / e[0, l] if inverse else e[0, l] * u[0, l]
+        out[U(0 * L + l)] = u[U(0 * L + l)] / e[U(0 * L + l)] if inverse else e[U(0 * L + l)] * u[U(0 * L + l)]
     for k in range(K):
         i = 1 + 3 * k
         for l in range(L):
-            f = 1.0 / e[k + 1, l] if inverse else e[k + 1, l]
-            v0, v1, v2 = v[k, 0, l], sg * v[k, 1, l], sg * v[k, 2, l]
-            u0, u1, u2 = u[i, l], u[i + 1, l], u[i + 2, l]
+            f = 1.0 / e[U((k + 1) * L + l)] if inverse else e[U((k + 1) * L + l)]
+            v0, v1, v2 = v[U((k * 3 + 0) * L + l)], sg * v[U((k * 3 + 1) * L + l)], sg * v[U((k * 3 + 2) * L + l)]
+            u0, u1, u2 = u[U(i * L + l)], u[U((i + 1) * L + l)], u[U((i + 2) * L + l)]
             vu = v0 * u0 + v1 * u1 + v2 * u2
-            out[i, l] = f * (2.0 * v0 * vu - u0)
-            out[i + 1, l] = f * (2.0 * v1 * vu + u1)
-            out[i + 2, l] = f * (2.0 * v2 * vu + u2)
+            out[U(i * L + l)] = f * (2.0 * v0 * vu - u0)
+            out[U((i + 1) * L + l)] = f * (2.0 * v1 * vu + u1)
+            out[U((i + 2) * L + l)] = f * (2.0 * v2 * vu + u2)
 
 
 # ----------------------------------------------------------------------------
@@ -141,40 +143,40 @@ def factor_normal(lanes, K, sc):
     B, Lf, v, e, ok = sc.B, sc.L, sc.v, sc.e, sc.ok
     L = LANES
     for l in range(L):
-        f = 1.0 / e[0, l]
-        p0 = A[0, 0, l] * f
-        B[0, 0, l] = p0
-        p1 = A[1, 0, l] * f
-        B[1, 0, l] = p1
-        p2 = A[2, 0, l] * f
-        B[2, 0, l] = p2
-        p3 = A[3, 0, l] * f
-        B[3, 0, l] = p3
-        p4 = A[4, 0, l] * f
-        B[4, 0, l] = p4
-        p5 = A[5, 0, l] * f
-        B[5, 0, l] = p5
-        Lf[0, 0, l] = p0 * p0 + pad[0, l]
-        Lf[1, 0, l] = p1 * p0
-        Lf[1, 1, l] = p1 * p1 + pad[1, l]
-        Lf[2, 0, l] = p2 * p0
-        Lf[2, 1, l] = p2 * p1
-        Lf[2, 2, l] = p2 * p2 + pad[2, l]
-        Lf[3, 0, l] = p3 * p0
-        Lf[3, 1, l] = p3 * p1
-        Lf[3, 2, l] = p3 * p2
-        Lf[3, 3, l] = p3 * p3 + pad[3, l]
-        Lf[4, 0, l] = p4 * p0
-        Lf[4, 1, l] = p4 * p1
-        Lf[4, 2, l] = p4 * p2
-        Lf[4, 3, l] = p4 * p3
-        Lf[4, 4, l] = p4 * p4 + pad[4, l]
-        Lf[5, 0, l] = p5 * p0
-        Lf[5, 1, l] = p5 * p1
-        Lf[5, 2, l] = p5 * p2
-        Lf[5, 3, l] = p5 * p3
-        Lf[5, 4, l] = p5 * p4
-        Lf[5, 5, l] = p5 * p5 + pad[5, l]
+        f = 1.0 / e[U(0 * L + l)]
+        p0 = A[U((0 * 6 + 0) * L + l)] * f
+        B[U((0 * 6 + 0) * L + l)] = p0
+        p1 = A[U((0 * 6 + 1) * L + l)] * f
+        B[U((0 * 6 + 1) * L + l)] = p1
+        p2 = A[U((0 * 6 + 2) * L + l)] * f
+        B[U((0 * 6 + 2) * L + l)] = p2
+        p3 = A[U((0 * 6 + 3) * L + l)] * f
+        B[U((0 * 6 + 3) * L + l)] = p3
+        p4 = A[U((0 * 6 + 4) * L + l)] * f
+        B[U((0 * 6 + 4) * L + l)] = p4
+        p5 = A[U((0 * 6 + 5) * L + l)] * f
+        B[U((0 * 6 + 5) * L + l)] = p5
+        Lf[U((0 * 6 + 0) * L + l)] = p0 * p0 + pad[U(0 * L + l)]
+        Lf[U((1 * 6 + 0) * L + l)] = p1 * p0
+        Lf[U((1 * 6 + 1) * L + l)] = p1 * p1 + pad[U(1 * L + l)]
+        Lf[U((2 * 6 + 0) * L + l)] = p2 * p0
+        Lf[U((2 * 6 + 1) * L + l)] = p2 * p1
+        Lf[U((2 * 6 + 2) * L + l)] = p2 * p2 + pad[U(2 * L + l)]
+        Lf[U((3 * 6 + 0) * L + l)] = p3 * p0
+        Lf[U((3 * 6 + 1) * L + l)] = p3 * p1
+        Lf[U((3 * 6 + 2) * L + l)] = p3 * p2
+        Lf[U((3 * 6 + 3) * L + l)] = p3 * p3 + pad[U(3 * L + l)]
+        Lf[U((4 * 6 + 0) * L + l)] = p4 * p0
+        Lf[U((4 * 6 + 1) * L + l)] = p4 * p1
+        Lf[U((4 * 6 + 2) * L + l)] = p4 * p2
+        Lf[U((4 * 6 + 3) * L + l)] = p4 * p3
+        Lf[U((4 * 6 + 4) * L + l)] = p4 * p4 + pad[U(4 * L + l)]
+        Lf[U((5 * 6 + 0) * L + l)] = p5 * p0
+        Lf[U((5 * 6 + 1) * L + l)] = p5 * p1
+        Lf[U((5 * 6 + 2) * L + l)] = p5 * p2
+        Lf[U((5 * 6 + 3) * L + l)] = p5 * p3
+        Lf[U((5 * 6 + 4) * L + l)] = p5 * p4
+        Lf[U((5 * 6 + 5) * L + l)] = p5 * p5 + pad[U(5 * L + l)]
     _accumulate_cones(lanes, K, sc)
     _cholesky(sc)
 
@@ -187,53 +189,53 @@ def _accumulate_cones(lanes, K, sc):
     for k in range(K):
         i = 1 + 3 * k
         for l in range(L):
-            f = 1.0 / e[k + 1, l]
-            v0, v1, v2 = v[k, 0, l], -v[k, 1, l], -v[k, 2, l]
-            u0, u1, u2 = A[0, i, l], A[0, i + 1, l], A[0, i + 2, l]
+            f = 1.0 / e[U((k + 1) * L + l)]
+            v0, v1, v2 = v[U((k * 3 + 0) * L + l)], -v[U((k * 3 + 1) * L + l)], -v[U((k * 3 + 2) * L + l)]
+            u0, u1, u2 = A[U((i * 6 + 0) * L + l)], A[U(((i + 1) * 6 + 0) * L + l)], A[U(((i + 2) * 6 + 0) * L + l)]
             vu = v0 * u0 + v1 * u1 + v2 * u2
             p0, q0, w0 = f * (2.0 * v0 * vu - u0), f * (2.0 * v1 * vu + u1), f * (2.0 * v2 * vu + u2)
-            B[0, i, l], B[0, i + 1, l], B[0, i + 2, l] = p0, q0, w0
-            u0, u1, u2 = A[1, i, l], A[1, i + 1, l], A[1, i + 2, l]
+            B[U((i * 6 + 0) * L + l)], B[U(((i + 1) * 6 + 0) * L + l)], B[U(((i + 2) * 6 + 0) * L + l)] = p0, q0, w0
+            u0, u1, u2 = A[U((i * 6 + 1) * L + l)], A[U(((i + 1) * 6 + 1) * L + l)], A[U(((i + 2) * 6 + 1) * L + l)]
             vu = v0 * u0 + v1 * u1 + v2 * u2
             p1, q1, w1 = f * (2.0 * v0 * vu - u0), f * (2.0 * v1 * vu + u1), f * (2.0 * v2 * vu + u2)
-            B[1, i, l], B[1, i + 1, l], B[1, i + 2, l] = p1, q1, w1
-            u0, u1, u2 = A[2, i, l], A[2, i + 1, l], A[2, i + 2, l]
+            B[U((i * 6 + 1) * L + l)], B[U(((i + 1) * 6 + 1) * L + l)], B[U(((i + 2) * 6 + 1) * L + l)] = p1, q1, w1
+            u0, u1, u2 = A[U((i * 6 + 2) * L + l)], A[U(((i + 1) * 6 + 2) * L + l)], A[U(((i + 2) * 6 + 2) * L + l)]
             vu = v0 * u0 + v1 * u1 + v2 * u2
             p2, q2, w2 = f * (2.0 * v0 * vu - u0), f * (2.0 * v1 * vu + u1), f * (2.0 * v2 * vu + u2)
-            B[2, i, l], B[2, i + 1, l], B[2, i + 2, l] = p2, q2, w2
-            u0, u1, u2 = A[3, i, l], A[3, i + 1, l], A[3, i + 2, l]
+            B[U((i * 6 + 2) * L + l)], B[U(((i + 1) * 6 + 2) * L + l)], B[U(((i + 2) * 6 + 2) * L + l)] = p2, q2, w2
+            u0, u1, u2 = A[U((i * 6 + 3) * L + l)], A[U(((i + 1) * 6 + 3) * L + l)], A[U(((i + 2) * 6 + 3) * L + l)]
             vu = v0 * u0 + v1 * u1 + v2 * u2
             p3, q3, w3 = f * (2.0 * v0 * vu - u0), f * (2.0 * v1 * vu + u1), f * (2.0 * v2 * vu + u2)
-            B[3, i, l], B[3, i + 1, l], B[3, i + 2, l] = p3, q3, w3
-            u0, u1, u2 = A[4, i, l], A[4, i + 1, l], A[4, i + 2, l]
+            B[U((i * 6 + 3) * L + l)], B[U(((i + 1) * 6 + 3) * L + l)], B[U(((i + 2) * 6 + 3) * L + l)] = p3, q3, w3
+            u0, u1, u2 = A[U((i * 6 + 4) * L + l)], A[U(((i + 1) * 6 + 4) * L + l)], A[U(((i + 2) * 6 + 4) * L + l)]
             vu = v0 * u0 + v1 * u1 + v2 * u2
             p4, q4, w4 = f * (2.0 * v0 * vu - u0), f * (2.0 * v1 * vu + u1), f * (2.0 * v2 * vu + u2)
-            B[4, i, l], B[4, i + 1, l], B[4, i + 2, l] = p4, q4, w4
-            u0, u1, u2 = A[5, i, l], A[5, i + 1, l], A[5, i + 2, l]
+            B[U((i * 6 + 4) * L + l)], B[U(((i + 1) * 6 + 4) * L + l)], B[U(((i + 2) * 6 + 4) * L + l)] = p4, q4, w4
+            u0, u1, u2 = A[U((i * 6 + 5) * L + l)], A[U(((i + 1) * 6 + 5) * L + l)], A[U(((i + 2) * 6 + 5) * L + l)]
             vu = v0 * u0 + v1 * u1 + v2 * u2
             p5, q5, w5 = f * (2.0 * v0 * vu - u0), f * (2.0 * v1 * vu + u1), f * (2.0 * v2 * vu + u2)
-            B[5, i, l], B[5, i + 1, l], B[5, i + 2, l] = p5, q5, w5
-            Lf[0, 0, l] += p0 * p0 + q0 * q0 + w0 * w0
-            Lf[1, 0, l] += p1 * p0 + q1 * q0 + w1 * w0
-            Lf[1, 1, l] += p1 * p1 + q1 * q1 + w1 * w1
-            Lf[2, 0, l] += p2 * p0 + q2 * q0 + w2 * w0
-            Lf[2, 1, l] += p2 * p1 + q2 * q1 + w2 * w1
-            Lf[2, 2, l] += p2 * p2 + q2 * q2 + w2 * w2
-            Lf[3, 0, l] += p3 * p0 + q3 * q0 + w3 * w0
-            Lf[3, 1, l] += p3 * p1 + q3 * q1 + w3 * w1
-            Lf[3, 2, l] += p3 * p2 + q3 * q2 + w3 * w2
-            Lf[3, 3, l] += p3 * p3 + q3 * q3 + w3 * w3
-            Lf[4, 0, l] += p4 * p0 + q4 * q0 + w4 * w0
-            Lf[4, 1, l] += p4 * p1 + q4 * q1 + w4 * w1
-            Lf[4, 2, l] += p4 * p2 + q4 * q2 + w4 * w2
-            Lf[4, 3, l] += p4 * p3 + q4 * q3 + w4 * w3
-            Lf[4, 4, l] += p4 * p4 + q4 * q4 + w4 * w4
-            Lf[5, 0, l] += p5 * p0 + q5 * q0 + w5 * w0
-            Lf[5, 1, l] += p5 * p1 + q5 * q1 + w5 * w1
-            Lf[5, 2, l] += p5 * p2 + q5 * q2 + w5 * w2
-            Lf[5, 3, l] += p5 * p3 + q5 * q3 + w5 * w3
-            Lf[5, 4, l] += p5 * p4 + q5 * q4 + w5 * w4
-            Lf[5, 5, l] += p5 * p5 + q5 * q5 + w5 * w5
+            B[U((i * 6 + 5) * L + l)], B[U(((i + 1) * 6 + 5) * L + l)], B[U(((i + 2) * 6 + 5) * L + l)] = p5, q5, w5
+            Lf[U((0 * 6 + 0) * L + l)] += p0 * p0 + q0 * q0 + w0 * w0
+            Lf[U((1 * 6 + 0) * L + l)] += p1 * p0 + q1 * q0 + w1 * w0
+            Lf[U((1 * 6 + 1) * L + l)] += p1 * p1 + q1 * q1 + w1 * w1
+            Lf[U((2 * 6 + 0) * L + l)] += p2 * p0 + q2 * q0 + w2 * w0
+            Lf[U((2 * 6 + 1) * L + l)] += p2 * p1 + q2 * q1 + w2 * w1
+            Lf[U((2 * 6 + 2) * L + l)] += p2 * p2 + q2 * q2 + w2 * w2
+            Lf[U((3 * 6 + 0) * L + l)] += p3 * p0 + q3 * q0 + w3 * w0
+            Lf[U((3 * 6 + 1) * L + l)] += p3 * p1 + q3 * q1 + w3 * w1
+            Lf[U((3 * 6 + 2) * L + l)] += p3 * p2 + q3 * q2 + w3 * w2
+            Lf[U((3 * 6 + 3) * L + l)] += p3 * p3 + q3 * q3 + w3 * w3
+            Lf[U((4 * 6 + 0) * L + l)] += p4 * p0 + q4 * q0 + w4 * w0
+            Lf[U((4 * 6 + 1) * L + l)] += p4 * p1 + q4 * q1 + w4 * w1
+            Lf[U((4 * 6 + 2) * L + l)] += p4 * p2 + q4 * q2 + w4 * w2
+            Lf[U((4 * 6 + 3) * L + l)] += p4 * p3 + q4 * q3 + w4 * w3
+            Lf[U((4 * 6 + 4) * L + l)] += p4 * p4 + q4 * q4 + w4 * w4
+            Lf[U((5 * 6 + 0) * L + l)] += p5 * p0 + q5 * q0 + w5 * w0
+            Lf[U((5 * 6 + 1) * L + l)] += p5 * p1 + q5 * q1 + w5 * w1
+            Lf[U((5 * 6 + 2) * L + l)] += p5 * p2 + q5 * q2 + w5 * w2
+            Lf[U((5 * 6 + 3) * L + l)] += p5 * p3 + q5 * q3 + w5 * w3
+            Lf[U((5 * 6 + 4) * L + l)] += p5 * p4 + q5 * q4 + w5 * w4
+            Lf[U((5 * 6 + 5) * L + l)] += p5 * p5 + q5 * q5 + w5 * w5
 
 
 @nb.njit(**JIT)
@@ -242,29 +244,29 @@ def _cholesky(sc):
     L = LANES
     # Cholesky, unrolled (6 x 6); the diagonal keeps 1 / L_jj.
     for l in range(L):
-        a00 = Lf[0, 0, l]
-        a10 = Lf[1, 0, l]
-        a11 = Lf[1, 1, l]
-        a20 = Lf[2, 0, l]
-        a21 = Lf[2, 1, l]
-        a22 = Lf[2, 2, l]
-        a30 = Lf[3, 0, l]
-        a31 = Lf[3, 1, l]
-        a32 = Lf[3, 2, l]
-        a33 = Lf[3, 3, l]
-        a40 = Lf[4, 0, l]
-        a41 = Lf[4, 1, l]
-        a42 = Lf[4, 2, l]
-        a43 = Lf[4, 3, l]
-        a44 = Lf[4, 4, l]
-        a50 = Lf[5, 0, l]
-        a51 = Lf[5, 1, l]
-        a52 = Lf[5, 2, l]
-        a53 = Lf[5, 3, l]
-        a54 = Lf[5, 4, l]
-        a55 = Lf[5, 5, l]
+        a00 = Lf[U((0 * 6 + 0) * L + l)]
+        a10 = Lf[U((1 * 6 + 0) * L + l)]
+        a11 = Lf[U((1 * 6 + 1) * L + l)]
+        a20 = Lf[U((2 * 6 + 0) * L + l)]
+        a21 = Lf[U((2 * 6 + 1) * L + l)]
+        a22 = Lf[U((2 * 6 + 2) * L + l)]
+        a30 = Lf[U((3 * 6 + 0) * L + l)]
+        a31 = Lf[U((3 * 6 + 1) * L + l)]
+        a32 = Lf[U((3 * 6 + 2) * L + l)]
+        a33 = Lf[U((3 * 6 + 3) * L + l)]
+        a40 = Lf[U((4 * 6 + 0) * L + l)]
+        a41 = Lf[U((4 * 6 + 1) * L + l)]
+        a42 = Lf[U((4 * 6 + 2) * L + l)]
+        a43 = Lf[U((4 * 6 + 3) * L + l)]
+        a44 = Lf[U((4 * 6 + 4) * L + l)]
+        a50 = Lf[U((5 * 6 + 0) * L + l)]
+        a51 = Lf[U((5 * 6 + 1) * L + l)]
+        a52 = Lf[U((5 * 6 + 2) * L + l)]
+        a53 = Lf[U((5 * 6 + 3) * L + l)]
+        a54 = Lf[U((5 * 6 + 4) * L + l)]
+        a55 = Lf[U((5 * 6 + 5) * L + l)]
         d = a00
-        good = d > CHOL_RTOL * Lf[0, 0, l]
+        good = d > CHOL_RTOL * Lf[U((0 * 6 + 0) * L + l)]
         ok[l] = ok[l] and good
         a00 = 1.0 / math.sqrt(d) if good else 1.0
         a10 = (a10) * a00
@@ -273,7 +275,7 @@ def _cholesky(sc):
         a40 = (a40) * a00
         a50 = (a50) * a00
         d = a11 - a10 * a10
-        good = d > CHOL_RTOL * Lf[1, 1, l]
+        good = d > CHOL_RTOL * Lf[U((1 * 6 + 1) * L + l)]
         ok[l] = ok[l] and good
         a11 = 1.0 / math.sqrt(d) if good else 1.0
         a21 = (a21 - a20 * a10) * a11
@@ -281,48 +283,48 @@ def _cholesky(sc):
         a41 = (a41 - a40 * a10) * a11
         a51 = (a51 - a50 * a10) * a11
         d = a22 - a20 * a20 - a21 * a21
-        good = d > CHOL_RTOL * Lf[2, 2, l]
+        good = d > CHOL_RTOL * Lf[U((2 * 6 + 2) * L + l)]
         ok[l] = ok[l] and good
         a22 = 1.0 / math.sqrt(d) if good else 1.0
         a32 = (a32 - a30 * a20 - a31 * a21) * a22
         a42 = (a42 - a40 * a20 - a41 * a21) * a22
         a52 = (a52 - a50 * a20 - a51 * a21) * a22
         d = a33 - a30 * a30 - a31 * a31 - a32 * a32
-        good = d > CHOL_RTOL * Lf[3, 3, l]
+        good = d > CHOL_RTOL * Lf[U((3 * 6 + 3) * L + l)]
         ok[l] = ok[l] and good
         a33 = 1.0 / math.sqrt(d) if good else 1.0
         a43 = (a43 - a40 * a30 - a41 * a31 - a42 * a32) * a33
         a53 = (a53 - a50 * a30 - a51 * a31 - a52 * a32) * a33
         d = a44 - a40 * a40 - a41 * a41 - a42 * a42 - a43 * a43
-        good = d > CHOL_RTOL * Lf[4, 4, l]
+        good = d > CHOL_RTOL * Lf[U((4 * 6 + 4) * L + l)]
         ok[l] = ok[l] and good
         a44 = 1.0 / math.sqrt(d) if good else 1.0
         a54 = (a54 - a50 * a40 - a51 * a41 - a52 * a42 - a53 * a43) * a44
         d = a55 - a50 * a50 - a51 * a51 - a52 * a52 - a53 * a53 - a54 * a54
-        good = d > CHOL_RTOL * Lf[5, 5, l]
+        good = d > CHOL_RTOL * Lf[U((5 * 6 + 5) * L + l)]
         ok[l] = ok[l] and good
         a55 = 1.0 / math.sqrt(d) if good else 1.0
-        Lf[0, 0, l] = a00
-        Lf[1, 0, l] = a10
-        Lf[1, 1, l] = a11
-        Lf[2, 0, l] = a20
-        Lf[2, 1, l] = a21
-        Lf[2, 2, l] = a22
-        Lf[3, 0, l] = a30
-        Lf[3, 1, l] = a31
-        Lf[3, 2, l] = a32
-        Lf[3, 3, l] = a33
-        Lf[4, 0, l] = a40
-        Lf[4, 1, l] = a41
-        Lf[4, 2, l] = a42
-        Lf[4, 3, l] = a43
-        Lf[4, 4, l] = a44
-        Lf[5, 0, l] = a50
-        Lf[5, 1, l] = a51
-        Lf[5, 2, l] = a52
-        Lf[5, 3, l] = a53
-        Lf[5, 4, l] = a54
-        Lf[5, 5, l] = a55
+        Lf[U((0 * 6 + 0) * L + l)] = a00
+        Lf[U((1 * 6 + 0) * L + l)] = a10
+        Lf[U((1 * 6 + 1) * L + l)] = a11
+        Lf[U((2 * 6 + 0) * L + l)] = a20
+        Lf[U((2 * 6 + 1) * L + l)] = a21
+        Lf[U((2 * 6 + 2) * L + l)] = a22
+        Lf[U((3 * 6 + 0) * L + l)] = a30
+        Lf[U((3 * 6 + 1) * L + l)] = a31
+        Lf[U((3 * 6 + 2) * L + l)] = a32
+        Lf[U((3 * 6 + 3) * L + l)] = a33
+        Lf[U((4 * 6 + 0) * L + l)] = a40
+        Lf[U((4 * 6 + 1) * L + l)] = a41
+        Lf[U((4 * 6 + 2) * L + l)] = a42
+        Lf[U((4 * 6 + 3) * L + l)] = a43
+        Lf[U((4 * 6 + 4) * L + l)] = a44
+        Lf[U((5 * 6 + 0) * L + l)] = a50
+        Lf[U((5 * 6 + 1) * L + l)] = a51
+        Lf[U((5 * 6 + 2) * L + l)] = a52
+        Lf[U((5 * 6 + 3) * L + l)] = a53
+        Lf[U((5 * 6 + 4) * L + l)] = a54
+        Lf[U((5 * 6 + 5) * L + l)] = a55
 
 
 @nb.njit(**JIT)
@@ -336,68 +338,68 @@ def normal_solve(lanes, K, sc, r1, r2, d, g):
     dx, dy = d.dx, d.dy
     L = LANES
     for l in range(L):
-        g0 = r1[0, l] / e[0, l]
-        g[0, l] = g0
+        g0 = r1[U(0 * L + l)] / e[U(0 * L + l)]
+        g[U(0 * L + l)] = g0
         for r in range(6):
-            dy[r, l] = r2[r, l] + B[r, 0, l] * g0
+            dy[U(r * L + l)] = r2[U(r * L + l)] + B[U((0 * 6 + r) * L + l)] * g0
     for k in range(K):
         i = 1 + 3 * k
         for l in range(L):
-            f = 1.0 / e[k + 1, l]
-            v0, v1, v2 = v[k, 0, l], -v[k, 1, l], -v[k, 2, l]
-            u0, u1, u2 = r1[i, l], r1[i + 1, l], r1[i + 2, l]
+            f = 1.0 / e[U((k + 1) * L + l)]
+            v0, v1, v2 = v[U((k * 3 + 0) * L + l)], -v[U((k * 3 + 1) * L + l)], -v[U((k * 3 + 2) * L + l)]
+            u0, u1, u2 = r1[U(i * L + l)], r1[U((i + 1) * L + l)], r1[U((i + 2) * L + l)]
             vu = v0 * u0 + v1 * u1 + v2 * u2
             g0 = f * (2.0 * v0 * vu - u0)
             g1 = f * (2.0 * v1 * vu + u1)
             g2 = f * (2.0 * v2 * vu + u2)
-            g[i, l], g[i + 1, l], g[i + 2, l] = g0, g1, g2
+            g[U(i * L + l)], g[U((i + 1) * L + l)], g[U((i + 2) * L + l)] = g0, g1, g2
             for r in range(6):
-                dy[r, l] += B[r, i, l] * g0 + B[r, i + 1, l] * g1 + B[r, i + 2, l] * g2
+                dy[U(r * L + l)] += B[U((i * 6 + r) * L + l)] * g0 + B[U(((i + 1) * 6 + r) * L + l)] * g1 + B[U(((i + 2) * 6 + r) * L + l)] * g2
     for l in range(L):
-        y0 = dy[0, l]
-        y1 = dy[1, l]
-        y2 = dy[2, l]
-        y3 = dy[3, l]
-        y4 = dy[4, l]
-        y5 = dy[5, l]
-        y0 = (y0) * Lf[0, 0, l]
-        y1 = (y1 - Lf[1, 0, l] * y0) * Lf[1, 1, l]
-        y2 = (y2 - Lf[2, 0, l] * y0 - Lf[2, 1, l] * y1) * Lf[2, 2, l]
-        y3 = (y3 - Lf[3, 0, l] * y0 - Lf[3, 1, l] * y1 - Lf[3, 2, l] * y2) * Lf[3, 3, l]
-        y4 = (y4 - Lf[4, 0, l] * y0 - Lf[4, 1, l] * y1 - Lf[4, 2, l] * y2 - Lf[4, 3, l] * y3) * Lf[4, 4, l]
-        y5 = (y5 - Lf[5, 0, l] * y0 - Lf[5, 1, l] * y1 - Lf[5, 2, l] * y2 - Lf[5, 3, l] * y3 - Lf[5, 4, l] * y4) * Lf[5, 5, l]
-        y5 = (y5) * Lf[5, 5, l]
-        y4 = (y4 - Lf[5, 4, l] * y5) * Lf[4, 4, l]
-        y3 = (y3 - Lf[4, 3, l] * y4 - Lf[5, 3, l] * y5) * Lf[3, 3, l]
-        y2 = (y2 - Lf[3, 2, l] * y3 - Lf[4, 2, l] * y4 - Lf[5, 2, l] * y5) * Lf[2, 2, l]
-        y1 = (y1 - Lf[2, 1, l] * y2 - Lf[3, 1, l] * y3 - Lf[4, 1, l] * y4 - Lf[5, 1, l] * y5) * Lf[1, 1, l]
-        y0 = (y0 - Lf[1, 0, l] * y1 - Lf[2, 0, l] * y2 - Lf[3, 0, l] * y3 - Lf[4, 0, l] * y4 - Lf[5, 0, l] * y5) * Lf[0, 0, l]
-        dy[0, l] = y0
-        dy[1, l] = y1
-        dy[2, l] = y2
-        dy[3, l] = y3
-        dy[4, l] = y4
-        dy[5, l] = y5
+        y0 = dy[U(0 * L + l)]
+        y1 = dy[U(1 * L + l)]
+        y2 = dy[U(2 * L + l)]
+        y3 = dy[U(3 * L + l)]
+        y4 = dy[U(4 * L + l)]
+        y5 = dy[U(5 * L + l)]
+        y0 = (y0) * Lf[U((0 * 6 + 0) * L + l)]
+        y1 = (y1 - Lf[U((1 * 6 + 0) * L + l)] * y0) * Lf[U((1 * 6 + 1) * L + l)]
+        y2 = (y2 - Lf[U((2 * 6 + 0) * L + l)] * y0 - Lf[U((2 * 6 + 1) * L + l)] * y1) * Lf[U((2 * 6 + 2) * L + l)]
+        y3 = (y3 - Lf[U((3 * 6 + 0) * L + l)] * y0 - Lf[U((3 * 6 + 1) * L + l)] * y1 - Lf[U((3 * 6 + 2) * L + l)] * y2) * Lf[U((3 * 6 + 3) * L + l)]
+        y4 = (y4 - Lf[U((4 * 6 + 0) * L + l)] * y0 - Lf[U((4 * 6 + 1) * L + l)] * y1 - Lf[U((4 * 6 + 2) * L + l)] * y2 - Lf[U((4 * 6 + 3) * L + l)] * y3) * Lf[U((4 * 6 + 4) * L + l)]
+        y5 = (y5 - Lf[U((5 * 6 + 0) * L + l)] * y0 - Lf[U((5 * 6 + 1) * L + l)] * y1 - Lf[U((5 * 6 + 2) * L + l)] * y2 - Lf[U((5 * 6 + 3) * L + l)] * y3 - Lf[U((5 * 6 + 4) * L + l)] * y4) * Lf[U((5 * 6 + 5) * L + l)]
+        y5 = (y5) * Lf[U((5 * 6 + 5) * L + l)]
+        y4 = (y4 - Lf[U((5 * 6 + 4) * L + l)] * y5) * Lf[U((4 * 6 + 4) * L + l)]
+        y3 = (y3 - Lf[U((4 * 6 + 3) * L + l)] * y4 - Lf[U((5 * 6 + 3) * L + l)] * y5) * Lf[U((3 * 6 + 3) * L + l)]
+        y2 = (y2 - Lf[U((3 * 6 + 2) * L + l)] * y3 - Lf[U((4 * 6 + 2) * L + l)] * y4 - Lf[U((5 * 6 + 2) * L + l)] * y5) * Lf[U((2 * 6 + 2) * L + l)]
+        y1 = (y1 - Lf[U((2 * 6 + 1) * L + l)] * y2 - Lf[U((3 * 6 + 1) * L + l)] * y3 - Lf[U((4 * 6 + 1) * L + l)] * y4 - Lf[U((5 * 6 + 1) * L + l)] * y5) * Lf[U((1 * 6 + 1) * L + l)]
+        y0 = (y0 - Lf[U((1 * 6 + 0) * L + l)] * y1 - Lf[U((2 * 6 + 0) * L + l)] * y2 - Lf[U((3 * 6 + 0) * L + l)] * y3 - Lf[U((4 * 6 + 0) * L + l)] * y4 - Lf[U((5 * 6 + 0) * L + l)] * y5) * Lf[U((0 * 6 + 0) * L + l)]
+        dy[U(0 * L + l)] = y0
+        dy[U(1 * L + l)] = y1
+        dy[U(2 * L + l)] = y2
+        dy[U(3 * L + l)] = y3
+        dy[U(4 * L + l)] = y4
+        dy[U(5 * L + l)] = y5
     for l in range(L):
-        u0 = -g[0, l]
+        u0 = -g[U(0 * L + l)]
         for r in range(6):
-            u0 += B[r, 0, l] * dy[r, l]
-        dx[0, l] = u0 / e[0, l]
+            u0 += B[U((0 * 6 + r) * L + l)] * dy[U(r * L + l)]
+        dx[U(0 * L + l)] = u0 / e[U(0 * L + l)]
     for k in range(K):
         i = 1 + 3 * k
         for l in range(L):
-            u0, u1, u2 = -g[i, l], -g[i + 1, l], -g[i + 2, l]
+            u0, u1, u2 = -g[U(i * L + l)], -g[U((i + 1) * L + l)], -g[U((i + 2) * L + l)]
             for r in range(6):
-                yr = dy[r, l]
-                u0 += B[r, i, l] * yr
-                u1 += B[r, i + 1, l] * yr
-                u2 += B[r, i + 2, l] * yr
-            f = 1.0 / e[k + 1, l]
-            v0, v1, v2 = v[k, 0, l], -v[k, 1, l], -v[k, 2, l]
+                yr = dy[U(r * L + l)]
+                u0 += B[U((i * 6 + r) * L + l)] * yr
+                u1 += B[U(((i + 1) * 6 + r) * L + l)] * yr
+                u2 += B[U(((i + 2) * 6 + r) * L + l)] * yr
+            f = 1.0 / e[U((k + 1) * L + l)]
+            v0, v1, v2 = v[U((k * 3 + 0) * L + l)], -v[U((k * 3 + 1) * L + l)], -v[U((k * 3 + 2) * L + l)]
             vu = v0 * u0 + v1 * u1 + v2 * u2
-            dx[i, l] = f * (2.0 * v0 * vu - u0)
-            dx[i + 1, l] = f * (2.0 * v1 * vu + u1)
-            dx[i + 2, l] = f * (2.0 * v2 * vu + u2)
+            dx[U(i * L + l)] = f * (2.0 * v0 * vu - u0)
+            dx[U((i + 1) * L + l)] = f * (2.0 * v1 * vu + u1)
+            dx[U((i + 2) * L + l)] = f * (2.0 * v2 * vu + u2)
 
 
 @nb.njit(**JIT)
@@ -405,19 +407,19 @@ def kkt_solve(lanes, K, sc, col, den, r1, r2, r3, d, g):
     """The reduced KKT system of the embedding (the ``dtau`` column ``col`` eliminated)."""
     normal_solve(lanes, K, sc, r1, r2, d, g)
     b, dx, dy, dtau = lanes.b, d.dx, d.dy, d.dtau
-    n = dx.shape[0]
+    n = 1 + 3 * K
     L = LANES
     for l in range(L):
-        t = r3[l] - dx[0, l]
+        t = r3[l] - dx[U(0 * L + l)]
         for r in range(6):
-            t += b[r, l] * dy[r, l]
+            t += b[U(r * L + l)] * dy[U(r * L + l)]
         t /= den[l]
         dtau[l] = t
         for r in range(6):
-            dy[r, l] += col.dy[r, l] * t
+            dy[U(r * L + l)] += col.dy[U(r * L + l)] * t
     for j in range(n):
         for l in range(L):
-            dx[j, l] += col.dx[j, l] * dtau[l]
+            dx[U(j * L + l)] += col.dx[U(j * L + l)] * dtau[l]
 
 
 @nb.njit(**JIT)
@@ -431,44 +433,44 @@ def kkt_residual(lanes, K, sc, wk, r1, r2, r3, d, e1, e2, e3):
     err, err2, done = wk.err, wk.err2, wk.done
     L = LANES
     for l in range(L):
-        t = r3[l] - dx[0, l] + kt[l] * dtau[l]
+        t = r3[l] - dx[U(0 * L + l)] + kt[l] * dtau[l]
         for r in range(6):
-            t += b[r, l] * dy[r, l]
+            t += b[U(r * L + l)] * dy[U(r * L + l)]
         e3[l] = t
-        w = e[0, l]
-        t = r1[0, l] + w * w * dx[0, l] + dtau[l]
+        w = e[U(0 * L + l)]
+        t = r1[U(0 * L + l)] + w * w * dx[U(0 * L + l)] + dtau[l]
         for r in range(6):
-            t -= A[r, 0, l] * dy[r, l]
-            e2[r, l] = r2[r, l] + b[r, l] * dtau[l] - A[r, 0, l] * dx[0, l]
-        e1[0, l] = t
+            t -= A[U((0 * 6 + r) * L + l)] * dy[U(r * L + l)]
+            e2[U(r * L + l)] = r2[U(r * L + l)] + b[U(r * L + l)] * dtau[l] - A[U((0 * 6 + r) * L + l)] * dx[U(0 * L + l)]
+        e1[U(0 * L + l)] = t
         err[l] = max(abs(e3[l]), abs(t))
     for k in range(K):
         i = 1 + 3 * k
         for l in range(L):
-            f = e[k + 1, l]
-            v0, v1, v2 = v[k, 0, l], v[k, 1, l], v[k, 2, l]
-            u0, u1, u2 = dx[i, l], dx[i + 1, l], dx[i + 2, l]
+            f = e[U((k + 1) * L + l)]
+            v0, v1, v2 = v[U((k * 3 + 0) * L + l)], v[U((k * 3 + 1) * L + l)], v[U((k * 3 + 2) * L + l)]
+            u0, u1, u2 = dx[U(i * L + l)], dx[U((i + 1) * L + l)], dx[U((i + 2) * L + l)]
             vu = v0 * u0 + v1 * u1 + v2 * u2
             w0 = f * (2.0 * v0 * vu - u0)
             w1 = f * (2.0 * v1 * vu + u1)
             w2 = f * (2.0 * v2 * vu + u2)
             vu = v0 * w0 + v1 * w1 + v2 * w2
-            t0 = r1[i, l] + f * (2.0 * v0 * vu - w0)
-            t1 = r1[i + 1, l] + f * (2.0 * v1 * vu + w1)
-            t2 = r1[i + 2, l] + f * (2.0 * v2 * vu + w2)
+            t0 = r1[U(i * L + l)] + f * (2.0 * v0 * vu - w0)
+            t1 = r1[U((i + 1) * L + l)] + f * (2.0 * v1 * vu + w1)
+            t2 = r1[U((i + 2) * L + l)] + f * (2.0 * v2 * vu + w2)
             for r in range(6):
-                yr = dy[r, l]
-                t0 -= A[r, i, l] * yr
-                t1 -= A[r, i + 1, l] * yr
-                t2 -= A[r, i + 2, l] * yr
-                e2[r, l] -= A[r, i, l] * u0 + A[r, i + 1, l] * u1 + A[r, i + 2, l] * u2
-            e1[i, l], e1[i + 1, l], e1[i + 2, l] = t0, t1, t2
+                yr = dy[U(r * L + l)]
+                t0 -= A[U((i * 6 + r) * L + l)] * yr
+                t1 -= A[U(((i + 1) * 6 + r) * L + l)] * yr
+                t2 -= A[U(((i + 2) * 6 + r) * L + l)] * yr
+                e2[U(r * L + l)] -= A[U((i * 6 + r) * L + l)] * u0 + A[U(((i + 1) * 6 + r) * L + l)] * u1 + A[U(((i + 2) * 6 + r) * L + l)] * u2
+            e1[U(i * L + l)], e1[U((i + 1) * L + l)], e1[U((i + 2) * L + l)] = t0, t1, t2
             err[l] = max(err[l], max(abs(t0), max(abs(t1), abs(t2))))
     all_done = True
     for l in range(L):
         m2 = 0.0
         for r in range(6):
-            m2 = max(m2, abs(e2[r, l]))
+            m2 = max(m2, abs(e2[U(r * L + l)]))
         done[l] = done[l] or (err[l] <= wk.thr[l] and m2 <= wk.thr2[l])
         all_done = all_done and done[l]
     return all_done

@@ -9,6 +9,14 @@ import numpy as np
 #: Problems advanced together. The lane loops have this constant trip count,
 #: large enough that the compiler vectorises them instead of unrolling them.
 LANES = 32
+#: Index type of the flat lane arrays. Entry ``(row, l)`` of a block of
+#: ``LANES`` problems is ``x[U(row * LANES + l)]``: with the lane stride a
+#: compile-time constant and an unsigned index (numba adds no negative-index
+#: wrap-around select), every address in a lane loop is an affine function of
+#: ``l`` a constant distance from the loop's other accesses to the same array,
+#: so LLVM's loop vectoriser can prove the accesses independent (a few runtime
+#: checks between arrays) and runs the loop 4 lanes per AVX2 instruction.
+U = np.uint64
 #: Status of a lane handed back to the QR kernel.
 FALLBACK = -2
 
@@ -16,7 +24,7 @@ FALLBACK = -2
 class Lanes(NamedTuple):
     """The problems in the lanes and the interior-point iterate."""
 
-    A: np.ndarray  # (6, n, L) reduced equilibrium matrix
+    A: np.ndarray  # (n, 6, L) reduced equilibrium matrix, flat (column-major rows)
     b: np.ndarray  # (6, L) normalised reduced wrench
     pad: np.ndarray  # (6, L) 1 on the rows beyond the lane's rank (identity there)
     x: np.ndarray  # (n, L) primal
@@ -34,7 +42,7 @@ class Scaling(NamedTuple):
     v: np.ndarray  # (K, 3, L) square root of the scaling point, W_k = e_k (2 v v^T - J)
     e: np.ndarray  # (K + 1, L) scale factors (index 0: the Fv >= 0 block)
     lam: np.ndarray  # (n, L) scaled point W x = W^-1 s
-    B: np.ndarray  # (6, n, L) rows of W^-1 A^T
+    B: np.ndarray  # (n, 6, L) W^-1 A^T, flat like A
     L: np.ndarray  # (6, 6, L) Cholesky factor of B B^T (+ pad), 1 / L_ii on the diagonal
     ok: np.ndarray  # (L,) bool: scaling and factorisation succeeded
 
@@ -85,14 +93,20 @@ class Work(NamedTuple):
     step2: np.ndarray  # (L,)
 
 
-def lane_workspace(K: int, L: int = LANES) -> tuple:
-    """Allocate the lanes, scaling, residuals, four directions and scratch vectors for ``K`` cups."""
+def lane_workspace(K: int) -> tuple:
+    """Allocate the lanes, scaling, residuals, four directions and scratch vectors for ``K`` cups.
+
+    Every array is flat: entry ``(row, l)`` of a ``(rows, L)`` block is at
+    ``row * LANES + l`` (see :data:`U`); ``A`` and ``B`` hold their columns as
+    rows, ``(j * 6 + r) * LANES + l`` for entry ``(r, j)``.
+    """
     n = 1 + 3 * K
-    f = lambda *shape: np.zeros(shape)  # noqa: E731
-    lanes = Lanes(f(6, n, L), f(6, L), np.ones((6, L)), np.ones((n, L)), np.ones((n, L)), f(6, L),
+    L = LANES
+    f = lambda *shape: np.zeros(int(np.prod(shape)))  # noqa: E731
+    o = lambda *shape: np.ones(int(np.prod(shape)))  # noqa: E731
+    lanes = Lanes(f(n, 6, L), f(6, L), o(6, L), o(n, L), o(n, L), f(6, L),
                   np.ones(L), np.ones(L), np.full(L, -1, dtype=np.int64), np.zeros(L, dtype=np.int64))
-    sc = Scaling(np.ones((max(K, 1), 3, L)), np.ones((K + 1, L)), np.ones((n, L)), f(6, n, L), f(6, 6, L),
-                 np.ones(L, dtype=np.bool_))
+    sc = Scaling(o(max(K, 1), 3, L), o(K + 1, L), o(n, L), f(n, 6, L), f(6, 6, L), np.ones(L, dtype=np.bool_))
     res = Residuals(f(6, L), f(n, L), f(L), f(L), f(L), f(L), f(L), f(L))
     dirs = tuple(Direction(f(n, L), f(6, L), f(L)) for _ in range(4))
     wk = Work(f(n, L), f(6, L), f(L), f(n, L), f(n, L), f(n, L), f(n, L), f(L), f(L), np.ones(L), f(L),

@@ -23,7 +23,9 @@ import numpy as np
 from .constants import INFEASIBLE, JIT, MAX_ITER, MAX_REFINE, OPTIMAL, REFINE_RTOL, TOL_FEAS, TOL_GAP, TOL_INFEAS
 from .ipm import ipm_solve, ipm_work
 from .lane_algebra import apply_W, factor_normal, kkt_residual, kkt_solve, max_step, normal_solve, nt_scaling
-from .lane_state import FALLBACK, LANES
+from .lane_state import FALLBACK, LANES, U
+
+L = LANES
 
 @nb.njit(**JIT)
 def residuals(lanes, K, res, lo, hi):
@@ -39,32 +41,32 @@ def residuals(lanes, K, res, lo, hi):
         dres[l] = 0.0
         pres[l] = 0.0
         for r in range(6):
-            rp[r, l] = -b[r, l] * tau[l]
-            by[l] += b[r, l] * y[r, l]
+            rp[U(r * L + l)] = -b[U(r * L + l)] * tau[l]
+            by[l] += b[U(r * L + l)] * y[U(r * L + l)]
     for j in range(n):
         for l in range(lo, hi):
-            xj = x[j, l]
-            t = s[j, l]
+            xj = x[U(j * L + l)]
+            t = s[U(j * L + l)]
             for r in range(6):
-                rp[r, l] += A[r, j, l] * xj
-                t += A[r, j, l] * y[r, l]
+                rp[U(r * L + l)] += A[U((j * 6 + r) * L + l)] * xj
+                t += A[U((j * 6 + r) * L + l)] * y[U(r * L + l)]
             t = t - tau[l] if j == 0 else t
-            rd[j, l] = t
-            xs[l] += xj * s[j, l]
+            rd[U(j * L + l)] = t
+            xs[l] += xj * s[U(j * L + l)]
             xn[l] = max(xn[l], abs(xj))
             dres[l] = max(dres[l], abs(t))
     for l in range(lo, hi):
         for r in range(6):
-            pres[l] = max(pres[l], abs(rp[r, l]))
+            pres[l] = max(pres[l], abs(rp[U(r * L + l)]))
         res.mu[l] = (xs[l] + tau[l] * kap[l]) / (K + 2.0)
-        res.rg[l] = x[0, l] - by[l] + kap[l]
+        res.rg[l] = x[U(0 * L + l)] - by[l] + kap[l]
 
 
 @nb.njit(**JIT)
 def lane_status(lanes, res, l, n):
     """Termination test of lane ``l`` (that of the single-problem kernel); -1 to go on."""
     tl = lanes.tau[l]
-    pcost = lanes.x[0, l] / tl
+    pcost = lanes.x[U(0 * L + l)] / tl
     by = res.by[l]
     gap = abs(pcost - by / tl)
     if (res.pres[l] / tl <= TOL_FEAS * (1.0 + res.xnorm[l] / tl) and res.dres[l] / tl <= TOL_FEAS
@@ -73,7 +75,7 @@ def lane_status(lanes, res, l, n):
     if by > 0.0:
         cert = 0.0
         for j in range(n):
-            cert = max(cert, abs(res.rd[j, l] + (tl if j == 0 else 0.0)))
+            cert = max(cert, abs(res.rd[U(j * L + l)] + (tl if j == 0 else 0.0)))
         if cert <= TOL_INFEAS * by:
             return INFEASIBLE
     if lanes.iters[l] >= MAX_ITER:
@@ -90,25 +92,25 @@ def load_lane(lanes, l, t, K, steps):
     A, b, x, s, y = lanes.A, lanes.b, lanes.x, lanes.s, lanes.y
     m = steps.m[g]
     for r in range(6):
-        b[r, l] = b_all[t, r]
-        lanes.pad[r, l] = 0.0 if r < m else 1.0
-        y[r, l] = steps.yhat[g, r]
+        b[U(r * L + l)] = b_all[t, r]
+        lanes.pad[U(r * L + l)] = 0.0 if r < m else 1.0
+        y[U(r * L + l)] = steps.yhat[g, r]
         for j in range(n):
-            A[r, j, l] = A_all[g, r, j]
+            A[U((j * 6 + r) * L + l)] = A_all[g, r, j]
     for j in range(n):
         t2 = 0.0
         for r in range(6):
-            t2 += P_all[g, j, r] * b[r, l]
-        x[j, l] = t2
-        s[j, l] = steps.shat[g, j]
-    alpha = -x[0, l]
+            t2 += P_all[g, j, r] * b[U(r * L + l)]
+        x[U(j * L + l)] = t2
+        s[U(j * L + l)] = steps.shat[g, j]
+    alpha = -x[U(0 * L + l)]
     for k in range(K):
         i = 1 + 3 * k
-        alpha = max(alpha, math.sqrt(x[i + 1, l] ** 2 + x[i + 2, l] ** 2) - x[i, l])
+        alpha = max(alpha, math.sqrt(x[U((i + 1) * L + l)] ** 2 + x[U((i + 2) * L + l)] ** 2) - x[U(i * L + l)])
     if alpha >= 0.0:
-        x[0, l] += 1.0 + alpha
+        x[U(0 * L + l)] += 1.0 + alpha
         for k in range(K):
-            x[1 + 3 * k, l] += 1.0 + alpha
+            x[U((1 + 3 * k) * L + l)] += 1.0 + alpha
     lanes.tau[l] = 1.0
     lanes.kap[l] = 1.0
     lanes.iters[l] = 0
@@ -126,17 +128,17 @@ def store_lane(lanes, l, code, out):
     if code == INFEASIBLE:
         by = 0.0
         for r in range(6):
-            by += lanes.b[r, l] * lanes.y[r, l]
+            by += lanes.b[U(r * L + l)] * lanes.y[U(r * L + l)]
         for j in range(n):
-            X[t, j] = lanes.x[j, l]
+            X[t, j] = lanes.x[U(j * L + l)]
         for r in range(6):
-            Y[t, r] = lanes.y[r, l] / by
+            Y[t, r] = lanes.y[U(r * L + l)] / by
     else:
         tl = lanes.tau[l]
         for j in range(n):
-            X[t, j] = lanes.x[j, l] / tl
+            X[t, j] = lanes.x[U(j * L + l)] / tl
         for r in range(6):
-            Y[t, r] = lanes.y[r, l] / tl
+            Y[t, r] = lanes.y[U(r * L + l)] / tl
     lanes.problem[l] = -1
 
 
@@ -149,20 +151,20 @@ def direction(lanes, K, sc, res, wk, col, d, corr, e1, e2, e3):
     apply_W(wk.q, wk.g, K, sc, False)
     for j in range(n):
         for l in range(L):
-            r1[j, l] = -eta[l] * res.rd[j, l] - wk.g[j, l]
+            r1[U(j * L + l)] = -eta[l] * res.rd[U(j * L + l)] - wk.g[U(j * L + l)]
     for l in range(L):
         for r in range(6):
-            r2[r, l] = -eta[l] * res.rp[r, l]
+            r2[U(r * L + l)] = -eta[l] * res.rp[U(r * L + l)]
         r3[l] = -eta[l] * res.rg[l] - wk.rk[l] / lanes.tau[l]
     kkt_solve(lanes, K, sc, col, wk.den, r1, r2, r3, d, wk.g)
     for l in range(L):
         t = abs(r3[l])
         for r in range(6):
-            t = max(t, abs(r2[r, l]))
+            t = max(t, abs(r2[U(r * L + l)]))
         wk.thr[l] = t
     for j in range(n):
         for l in range(L):
-            wk.thr[l] = max(wk.thr[l], abs(r1[j, l]))
+            wk.thr[l] = max(wk.thr[l], abs(r1[U(j * L + l)]))
     for l in range(L):
         wk.thr[l] *= REFINE_RTOL
         wk.thr2[l] = min(wk.thr[l], 1e-2 * TOL_FEAS * lanes.tau[l])
@@ -173,21 +175,21 @@ def direction(lanes, K, sc, res, wk, col, d, corr, e1, e2, e3):
         kkt_solve(lanes, K, sc, col, wk.den, e1, e2, e3, corr, wk.g)
         for j in range(n):
             for l in range(L):
-                d.dx[j, l] = d.dx[j, l] if wk.done[l] else d.dx[j, l] + corr.dx[j, l]
+                d.dx[U(j * L + l)] = d.dx[U(j * L + l)] if wk.done[l] else d.dx[U(j * L + l)] + corr.dx[U(j * L + l)]
         for l in range(L):
             d.dtau[l] = d.dtau[l] if wk.done[l] else d.dtau[l] + corr.dtau[l]
             for r in range(6):
-                d.dy[r, l] = d.dy[r, l] if wk.done[l] else d.dy[r, l] + corr.dy[r, l]
+                d.dy[U(r * L + l)] = d.dy[U(r * L + l)] if wk.done[l] else d.dy[U(r * L + l)] + corr.dy[U(r * L + l)]
     # Slack and kappa directions, step to the boundary.
     A, ds = lanes.A, wk.ds
     for j in range(n):
         for l in range(L):
-            t = -eta[l] * res.rd[j, l]
+            t = -eta[l] * res.rd[U(j * L + l)]
             for r in range(6):
-                t -= A[r, j, l] * d.dy[r, l]
-            ds[j, l] = t
+                t -= A[U((j * 6 + r) * L + l)] * d.dy[U(r * L + l)]
+            ds[U(j * L + l)] = t
     for l in range(L):
-        ds[0, l] += d.dtau[l]
+        ds[U(0 * L + l)] += d.dtau[l]
         wk.dkap[l] = (wk.rk[l] - lanes.kap[l] * d.dtau[l]) / lanes.tau[l]
     max_step(lanes.x, d.dx, K, wk.step)
     max_step(lanes.s, ds, K, wk.step2)
@@ -213,19 +215,19 @@ def iterate(lanes, K, sc, res, dirs, wk):
     # The dtau column: -W^2 dx1 + A^T dy1 = c, A dx1 = b.
     for j in range(n):
         for l in range(L):
-            wk.r1[j, l] = 0.0
+            wk.r1[U(j * L + l)] = 0.0
     for l in range(L):
-        wk.r1[0, l] = 1.0
+        wk.r1[U(0 * L + l)] = 1.0
     normal_solve(lanes, K, sc, wk.r1, lanes.b, col, wk.g)
     for l in range(L):
-        t = col.dx[0, l] - wk.kt[l]
+        t = col.dx[U(0 * L + l)] - wk.kt[l]
         for r in range(6):
-            t -= lanes.b[r, l] * col.dy[r, l]
+            t -= lanes.b[U(r * L + l)] * col.dy[U(r * L + l)]
         wk.den[l] = t
     # Predictor.
     for j in range(n):
         for l in range(L):
-            q[j, l] = -lam[j, l]
+            q[U(j * L + l)] = -lam[U(j * L + l)]
     for l in range(L):
         wk.eta[l] = 1.0
         wk.rk[l] = -lanes.tau[l] * lanes.kap[l]
@@ -238,24 +240,24 @@ def iterate(lanes, K, sc, res, dirs, wk):
     mu, sigma, Wd = res.mu, wk.sigma, wk.Wdxa
     for l in range(L):
         wk.eta[l] = 1.0 - sigma[l]
-        l0 = lam[0, l]
-        u0 = Wd[0, l]
-        q[0, l] = (-l0 * l0 + sigma[l] * mu[l] - u0 * (-l0 - u0)) / l0
+        l0 = lam[U(0 * L + l)]
+        u0 = Wd[U(0 * L + l)]
+        q[U(0 * L + l)] = (-l0 * l0 + sigma[l] * mu[l] - u0 * (-l0 - u0)) / l0
         wk.rk[l] = -lanes.tau[l] * lanes.kap[l] + sigma[l] * mu[l] - d.dtau[l] * wk.dkap[l]
     for k in range(K):
         i = 1 + 3 * k
         for l in range(L):
-            l0, l1, l2 = lam[i, l], lam[i + 1, l], lam[i + 2, l]
-            u0, u1, u2 = Wd[i, l], Wd[i + 1, l], Wd[i + 2, l]
+            l0, l1, l2 = lam[U(i * L + l)], lam[U((i + 1) * L + l)], lam[U((i + 2) * L + l)]
+            u0, u1, u2 = Wd[U(i * L + l)], Wd[U((i + 1) * L + l)], Wd[U((i + 2) * L + l)]
             g0, g1, g2 = -l0 - u0, -l1 - u1, -l2 - u2
             c0 = -(l0 * l0 + l1 * l1 + l2 * l2) + sigma[l] * mu[l] - (u0 * g0 + u1 * g1 + u2 * g2)
             c1 = -2.0 * l0 * l1 - (u0 * g1 + g0 * u1)
             c2 = -2.0 * l0 * l2 - (u0 * g2 + g0 * u2)
             nl = math.sqrt(l1 * l1 + l2 * l2)
             q0 = (l0 * c0 - l1 * c1 - l2 * c2) / ((l0 - nl) * (l0 + nl))
-            q[i, l] = q0
-            q[i + 1, l] = (c1 - q0 * l1) / l0
-            q[i + 2, l] = (c2 - q0 * l2) / l0
+            q[U(i * L + l)] = q0
+            q[U((i + 1) * L + l)] = (c1 - q0 * l1) / l0
+            q[U((i + 2) * L + l)] = (c2 - q0 * l2) / l0
     direction(lanes, K, sc, res, wk, col, d, corr, ee.dx, ee.dy, ee.dtau)
     for l in range(L):
         a = min(1.0, 0.99 * wk.step[l])
@@ -263,12 +265,12 @@ def iterate(lanes, K, sc, res, dirs, wk):
     x, s, y, ds = lanes.x, lanes.s, lanes.y, wk.ds
     for j in range(n):
         for l in range(L):
-            x[j, l] += wk.step[l] * d.dx[j, l]
-            s[j, l] += wk.step[l] * ds[j, l]
+            x[U(j * L + l)] += wk.step[l] * d.dx[U(j * L + l)]
+            s[U(j * L + l)] += wk.step[l] * ds[U(j * L + l)]
     for l in range(L):
         a = wk.step[l]
         for r in range(6):
-            y[r, l] += a * d.dy[r, l]
+            y[U(r * L + l)] += a * d.dy[U(r * L + l)]
         lanes.tau[l] += a * d.dtau[l]
         lanes.kap[l] += a * wk.dkap[l]
 
