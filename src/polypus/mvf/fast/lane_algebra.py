@@ -75,12 +75,14 @@ def max_step(x, dx, K, out):
 def nt_scaling(x, s, K, sc):
     """Nesterov-Todd scaling of every lane (see the single-problem kernel); ``sc.ok`` false on failure."""
     L = LANES
-    v, e, lam, ok = sc.v, sc.e, sc.lam, sc.ok
+    v, e, ei, lam, ok = sc.v, sc.e, sc.ei, sc.lam, sc.ok
     for l in range(L):
         x0 = x[U(0 * L + l)]
         s0 = s[U(0 * L + l)]
         ok[l] = x0 > 0.0 and s0 > 0.0
-        e[U(0 * L + l)] = math.sqrt(s0 / x0)
+        e0 = math.sqrt(s0 / x0)
+        e[U(0 * L + l)] = e0
+        ei[U(0 * L + l)] = 1.0 / e0
         lam[U(0 * L + l)] = math.sqrt(x0 * s0)
     for k in range(K):
         i = 1 + 3 * k
@@ -94,17 +96,20 @@ def nt_scaling(x, s, K, sc):
             ok[l] = ok[l] and detx > 0.0 and dets > 0.0 and a0 > 0.0 and b0 > 0.0
             sx = math.sqrt(detx)
             ss = math.sqrt(dets)
-            xb0, xb1, xb2 = a0 / sx, a1 / sx, a2 / sx
-            sb0, sb1, sb2 = b0 / ss, b1 / ss, b2 / ss
-            gam = math.sqrt(0.5 * (1.0 + xb0 * sb0 + xb1 * sb1 + xb2 * sb2))
-            w0 = (sb0 + xb0) / (2.0 * gam)
-            w1 = (sb1 - xb1) / (2.0 * gam)
-            w2 = (sb2 - xb2) / (2.0 * gam)
+            isx = 1.0 / sx
+            iss = 1.0 / ss
+            xb0, xb1, xb2 = a0 * isx, a1 * isx, a2 * isx
+            sb0, sb1, sb2 = b0 * iss, b1 * iss, b2 * iss
+            ig = 0.5 / math.sqrt(0.5 * (1.0 + xb0 * sb0 + xb1 * sb1 + xb2 * sb2))
+            w0 = (sb0 + xb0) * ig
+            w1 = (sb1 - xb1) * ig
+            w2 = (sb2 - xb2) * ig
             cv = 1.0 / math.sqrt(2.0 * (w0 + 1.0))
             v0, v1, v2 = (w0 + 1.0) * cv, w1 * cv, w2 * cv
             v[U((k * 3 + 0) * L + l)], v[U((k * 3 + 1) * L + l)], v[U((k * 3 + 2) * L + l)] = v0, v1, v2
-            ek = math.sqrt(ss / sx)
+            ek = math.sqrt(ss * isx)
             e[U((k + 1) * L + l)] = ek
+            ei[U((k + 1) * L + l)] = 1.0 / ek
             vx = v0 * a0 + v1 * a1 + v2 * a2
             lam[U(i * L + l)] = ek * (2.0 * v0 * vx - a0)
             lam[U((i + 1) * L + l)] = ek * (2.0 * v1 * vx + a1)
@@ -115,14 +120,14 @@ def nt_scaling(x, s, K, sc):
 def apply_W(u, out, K, sc, inverse):
     """``out = W u`` (or ``W^-1 u``) in every lane."""
     L = LANES
-    v, e = sc.v, sc.e
+    v, e, ei = sc.v, sc.e, sc.ei
     sg = -1.0 if inverse else 1.0
     for l in range(L):
-        out[U(0 * L + l)] = u[U(0 * L + l)] / e[U(0 * L + l)] if inverse else e[U(0 * L + l)] * u[U(0 * L + l)]
+        out[U(0 * L + l)] = u[U(0 * L + l)] * ei[U(0 * L + l)] if inverse else e[U(0 * L + l)] * u[U(0 * L + l)]
     for k in range(K):
         i = 1 + 3 * k
         for l in range(L):
-            f = 1.0 / e[U((k + 1) * L + l)] if inverse else e[U((k + 1) * L + l)]
+            f = ei[U((k + 1) * L + l)] if inverse else e[U((k + 1) * L + l)]
             v0, v1, v2 = v[U((k * 3 + 0) * L + l)], sg * v[U((k * 3 + 1) * L + l)], sg * v[U((k * 3 + 2) * L + l)]
             u0, u1, u2 = u[U(i * L + l)], u[U((i + 1) * L + l)], u[U((i + 2) * L + l)]
             vu = v0 * u0 + v1 * u1 + v2 * u2
@@ -140,10 +145,10 @@ def apply_W(u, out, K, sc, inverse):
 def factor_normal(lanes, K, sc):
     """Form ``B`` and ``M = B B^T`` cone by cone, then factor ``M`` (6 x 6) in every lane."""
     A, pad = lanes.A, lanes.pad
-    B, Lf, v, e, ok = sc.B, sc.L, sc.v, sc.e, sc.ok
+    B, Lf, ei = sc.B, sc.L, sc.ei
     L = LANES
     for l in range(L):
-        f = 1.0 / e[U(0 * L + l)]
+        f = ei[U(0 * L + l)]
         p0 = A[U((0 * 6 + 0) * L + l)] * f
         B[U((0 * 6 + 0) * L + l)] = p0
         p1 = A[U((0 * 6 + 1) * L + l)] * f
@@ -184,12 +189,12 @@ def factor_normal(lanes, K, sc):
 @nb.njit(**JIT)
 def _accumulate_cones(lanes, K, sc):
     A, pad = lanes.A, lanes.pad
-    B, Lf, v, e, ok = sc.B, sc.L, sc.v, sc.e, sc.ok
+    B, Lf, v, ei = sc.B, sc.L, sc.v, sc.ei
     L = LANES
     for k in range(K):
         i = 1 + 3 * k
         for l in range(L):
-            f = 1.0 / e[U((k + 1) * L + l)]
+            f = ei[U((k + 1) * L + l)]
             v0, v1, v2 = v[U((k * 3 + 0) * L + l)], -v[U((k * 3 + 1) * L + l)], -v[U((k * 3 + 2) * L + l)]
             u0, u1, u2 = A[U((i * 6 + 0) * L + l)], A[U(((i + 1) * 6 + 0) * L + l)], A[U(((i + 2) * 6 + 0) * L + l)]
             vu = v0 * u0 + v1 * u1 + v2 * u2
@@ -334,18 +339,18 @@ def normal_solve(lanes, K, sc, r1, r2, d, g):
     ``M dy = r2 + B^T-weighted (W^-1 r1)`` and ``dx = W^-1 (B dy - W^-1 r1)``;
     ``g`` receives ``W^-1 r1``.
     """
-    B, Lf, v, e = sc.B, sc.L, sc.v, sc.e
+    B, Lf, v, ei = sc.B, sc.L, sc.v, sc.ei
     dx, dy = d.dx, d.dy
     L = LANES
     for l in range(L):
-        g0 = r1[U(0 * L + l)] / e[U(0 * L + l)]
+        g0 = r1[U(0 * L + l)] * ei[U(0 * L + l)]
         g[U(0 * L + l)] = g0
         for r in range(6):
             dy[U(r * L + l)] = r2[U(r * L + l)] + B[U((0 * 6 + r) * L + l)] * g0
     for k in range(K):
         i = 1 + 3 * k
         for l in range(L):
-            f = 1.0 / e[U((k + 1) * L + l)]
+            f = ei[U((k + 1) * L + l)]
             v0, v1, v2 = v[U((k * 3 + 0) * L + l)], -v[U((k * 3 + 1) * L + l)], -v[U((k * 3 + 2) * L + l)]
             u0, u1, u2 = r1[U(i * L + l)], r1[U((i + 1) * L + l)], r1[U((i + 2) * L + l)]
             vu = v0 * u0 + v1 * u1 + v2 * u2
@@ -384,7 +389,7 @@ def normal_solve(lanes, K, sc, r1, r2, d, g):
         u0 = -g[U(0 * L + l)]
         for r in range(6):
             u0 += B[U((0 * 6 + r) * L + l)] * dy[U(r * L + l)]
-        dx[U(0 * L + l)] = u0 / e[U(0 * L + l)]
+        dx[U(0 * L + l)] = u0 * ei[U(0 * L + l)]
     for k in range(K):
         i = 1 + 3 * k
         for l in range(L):
@@ -394,7 +399,7 @@ def normal_solve(lanes, K, sc, r1, r2, d, g):
                 u0 += B[U((i * 6 + r) * L + l)] * yr
                 u1 += B[U(((i + 1) * 6 + r) * L + l)] * yr
                 u2 += B[U(((i + 2) * 6 + r) * L + l)] * yr
-            f = 1.0 / e[U((k + 1) * L + l)]
+            f = ei[U((k + 1) * L + l)]
             v0, v1, v2 = v[U((k * 3 + 0) * L + l)], -v[U((k * 3 + 1) * L + l)], -v[U((k * 3 + 2) * L + l)]
             vu = v0 * u0 + v1 * u1 + v2 * u2
             dx[U(i * L + l)] = f * (2.0 * v0 * vu - u0)

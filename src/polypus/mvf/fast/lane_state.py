@@ -41,6 +41,7 @@ class Scaling(NamedTuple):
 
     v: np.ndarray  # (K, 3, L) square root of the scaling point, W_k = e_k (2 v v^T - J)
     e: np.ndarray  # (K + 1, L) scale factors (index 0: the Fv >= 0 block)
+    ei: np.ndarray  # (K + 1, L) their reciprocals (the kernels multiply, never divide, by e)
     lam: np.ndarray  # (n, L) scaled point W x = W^-1 s
     B: np.ndarray  # (n, 6, L) W^-1 A^T, flat like A
     L: np.ndarray  # (6, 6, L) Cholesky factor of B B^T (+ pad), 1 / L_ii on the diagonal
@@ -106,7 +107,7 @@ def lane_workspace(K: int) -> tuple:
     o = lambda *shape: np.ones(int(np.prod(shape)))  # noqa: E731
     lanes = Lanes(f(n, 6, L), f(6, L), o(6, L), o(n, L), o(n, L), f(6, L),
                   np.ones(L), np.ones(L), np.full(L, -1, dtype=np.int64), np.zeros(L, dtype=np.int64))
-    sc = Scaling(o(max(K, 1), 3, L), o(K + 1, L), o(n, L), f(n, 6, L), f(6, 6, L), np.ones(L, dtype=np.bool_))
+    sc = Scaling(o(max(K, 1), 3, L), o(K + 1, L), o(K + 1, L), o(n, L), f(n, 6, L), f(6, 6, L), np.ones(L, dtype=np.bool_))
     res = Residuals(f(6, L), f(n, L), f(L), f(L), f(L), f(L), f(L), f(L))
     dirs = tuple(Direction(f(n, L), f(6, L), f(L)) for _ in range(4))
     wk = Work(f(n, L), f(6, L), f(L), f(n, L), f(n, L), f(n, L), f(n, L), f(L), f(L), np.ones(L), f(L),

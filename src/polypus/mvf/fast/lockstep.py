@@ -35,14 +35,14 @@ def residuals(lanes, K, res, lo, hi):
     n = 1 + 3 * K
     pres, dres, by, xs, xn = res.pres, res.dres, res.by, res.rg, res.xnorm
     for l in range(lo, hi):
-        by[l] = 0.0
-        xs[l] = 0.0
-        xn[l] = 0.0
-        dres[l] = 0.0
-        pres[l] = 0.0
+        by[U(l)] = 0.0
+        xs[U(l)] = 0.0
+        xn[U(l)] = 0.0
+        dres[U(l)] = 0.0
+        pres[U(l)] = 0.0
         for r in range(6):
-            rp[U(r * L + l)] = -b[U(r * L + l)] * tau[l]
-            by[l] += b[U(r * L + l)] * y[U(r * L + l)]
+            rp[U(r * L + l)] = -b[U(r * L + l)] * tau[U(l)]
+            by[U(l)] += b[U(r * L + l)] * y[U(r * L + l)]
     for j in range(n):
         for l in range(lo, hi):
             xj = x[U(j * L + l)]
@@ -50,16 +50,16 @@ def residuals(lanes, K, res, lo, hi):
             for r in range(6):
                 rp[U(r * L + l)] += A[U((j * 6 + r) * L + l)] * xj
                 t += A[U((j * 6 + r) * L + l)] * y[U(r * L + l)]
-            t = t - tau[l] if j == 0 else t
+            t = t - tau[U(l)] if j == 0 else t
             rd[U(j * L + l)] = t
-            xs[l] += xj * s[U(j * L + l)]
-            xn[l] = max(xn[l], abs(xj))
-            dres[l] = max(dres[l], abs(t))
+            xs[U(l)] += xj * s[U(j * L + l)]
+            xn[U(l)] = max(xn[U(l)], abs(xj))
+            dres[U(l)] = max(dres[U(l)], abs(t))
     for l in range(lo, hi):
         for r in range(6):
-            pres[l] = max(pres[l], abs(rp[U(r * L + l)]))
-        res.mu[l] = (xs[l] + tau[l] * kap[l]) / (K + 2.0)
-        res.rg[l] = x[U(0 * L + l)] - by[l] + kap[l]
+            pres[U(l)] = max(pres[U(l)], abs(rp[U(r * L + l)]))
+        res.mu[U(l)] = (xs[U(l)] + tau[U(l)] * kap[U(l)]) / (K + 2.0)
+        res.rg[U(l)] = x[U(0 * L + l)] - by[U(l)] + kap[U(l)]
 
 
 @nb.njit(**JIT)
@@ -256,8 +256,9 @@ def iterate(lanes, K, sc, res, dirs, wk):
             nl = math.sqrt(l1 * l1 + l2 * l2)
             q0 = (l0 * c0 - l1 * c1 - l2 * c2) / ((l0 - nl) * (l0 + nl))
             q[U(i * L + l)] = q0
-            q[U((i + 1) * L + l)] = (c1 - q0 * l1) / l0
-            q[U((i + 2) * L + l)] = (c2 - q0 * l2) / l0
+            il0 = 1.0 / l0
+            q[U((i + 1) * L + l)] = (c1 - q0 * l1) * il0
+            q[U((i + 2) * L + l)] = (c2 - q0 * l2) * il0
     direction(lanes, K, sc, res, wk, col, d, corr, ee.dx, ee.dy, ee.dtau)
     for l in range(L):
         a = min(1.0, 0.99 * wk.step[l])
