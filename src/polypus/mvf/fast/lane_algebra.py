@@ -3,7 +3,9 @@
 The same homogeneous self-dual method as the single-problem kernel, but
 ``L`` problems (lanes) of the same cup count advance in lock-step and every
 hot loop runs over the lanes innermost, so that the compiler vectorises
-across problems (SIMD). Arrays are ``(..., L)`` with the lane index last.
+across problems (SIMD). Arrays are flat, entry ``(row, l)`` at
+``U(row * L + l)`` (see :data:`.lane_state.U`: a compile-time lane stride and
+an unsigned index let LLVM's loop vectoriser prove the accesses independent).
 
 The Newton systems are solved through the normal equations
 ``M = A W^-2 A^T = B B^T`` with ``B = W^-1 A^T`` (formed from ``B``, never from
