@@ -9,14 +9,16 @@ import numba as nb
 import numpy as np
 
 from ..clarabel import solve_mvf_clarabel
-from ..problem import MVFSolution, classify_contacts, row_norms
-from .constants import CONSISTENCY_RTOL, INCONSISTENT, MAX_ITER, NUMERICAL, OPTIMAL, OPTIMAL_INACC, STATUS_NAMES, ZERO
+from ...defaults import BINDING_RTOL
+from ..problem import MVFSolution, classify_contacts
+from .constants import MAX_ITER, NUMERICAL, STATUS_NAMES
 from .drivers import CONTINUED, IPM, QR_REDONE, WARM, solve_chunk
 from .geometry import ReducedGeometry, reduce_geometry, reduce_geometry_many, shift_into_cone
 from .ipm import ipm_solve, ipm_work
 from .lane_state import FALLBACK, LANES, lane_workspace
 from .lockstep import solve_cold, solve_lanes
 from .records import Results, Steps
+from .scaling import normalise_wrenches, unscale_forces
 
 
 @dataclass(frozen=True)
@@ -43,46 +45,40 @@ def prepare_batch(geoms: list[ReducedGeometry], wrenches: list[np.ndarray]) -> _
     them are the reduced wrench ``b``, the rest (nonzero only for a rank-deficient grasp) must vanish.
     """
     K = geoms[0].K
-    counts = np.array([len(w) for w in wrenches], dtype=np.int64)
-    geo = np.repeat(np.arange(len(geoms), dtype=np.int64), counts)
     m = np.array([g.m for g in geoms], dtype=np.int64)
-    U = np.stack([g.U for g in geoms])
-    if len(set(counts.tolist())) == 1:  # equal step counts (a search): one stacked product
-        W = np.stack(wrenches)
-        coords = (W @ U).reshape(-1, 6)
-        W = W.reshape(-1, 6)
+    if len(geoms) == 1:  # one trajectory: one product
+        W = wrenches[0]
+        coords = W @ geoms[0].U
+        geo = np.zeros(len(W), dtype=np.int64)
     else:
-        W = np.concatenate(wrenches)
-        coords = np.concatenate([w @ g.U for g, w in zip(geoms, wrenches)])
-    kept = np.arange(6) < m[geo][:, None]  # (N, 6): the coordinates in the row space
-    b = np.where(kept, coords, 0.0)
-    bnorm = row_norms(b)
-    outside = row_norms(np.where(kept, 0.0, coords))
-    wnorm = row_norms(W)
-    pre = np.full(len(W), -1, dtype=np.int64)
-    pre[wnorm == 0.0] = ZERO
-    # Rows dropped from a rank-deficient A must be matched by the wrench.
-    pre[outside > CONSISTENCY_RTOL * np.maximum(wnorm, 1e-300)] = INCONSISTENT
-    safe = np.where(bnorm > 0, bnorm, 1.0)
-    # C-contiguous stacks whatever the layout of the grasps' arrays (a batched reduction leaves P_min
-    # transposed): every other layout is one more compilation of the drivers.
-    return _Batch(
-        geoms,
-        _stack(g.A for g in geoms),
-        m,
-        _stack(g.P_min for g in geoms),
-        _stack(g.s_hat for g in geoms),
-        _stack(g.y_hat for g in geoms),
-        geo,
-        np.ascontiguousarray(b / safe[:, None]),
-        bnorm,
-        pre,
-        K,
-    )
+        counts = np.array([len(w) for w in wrenches], dtype=np.int64)
+        geo = np.repeat(np.arange(len(geoms), dtype=np.int64), counts)
+        if len(set(counts.tolist())) == 1:  # equal step counts (a search): one stacked product
+            W = np.stack(wrenches)
+            coords = (W @ np.stack([g.U for g in geoms])).reshape(-1, 6)
+            W = W.reshape(-1, 6)
+        else:
+            W = np.concatenate(wrenches)
+            coords = np.concatenate([w @ g.U for g, w in zip(geoms, wrenches)])
+    # The norms, the presolve and the normalisation: one compiled loop (the same operations as NumPy's).
+    b, bnorm, pre = normalise_wrenches(np.ascontiguousarray(coords), _writeable(W), m, geo)
+    # C-contiguous stacks whatever the layout of the grasps' arrays: every other layout is one more
+    # compilation of the drivers.
+    return _Batch(geoms, _stack([g.A for g in geoms]), m, _stack([g.P_min for g in geoms]),
+                  _stack([g.s_hat for g in geoms]), _stack([g.y_hat for g in geoms]), geo, b, bnorm, pre, K)
 
 
-def _stack(arrays) -> np.ndarray:
-    return np.ascontiguousarray(np.stack(list(arrays)))
+def _writeable(a: np.ndarray) -> np.ndarray:
+    """``a`` C-contiguous and writeable (a read-only array would be one more compilation of a kernel)."""
+    a = np.ascontiguousarray(a)
+    return a if a.flags.writeable else a.copy()
+
+
+def _stack(arrays: list[np.ndarray]) -> np.ndarray:
+    """The arrays stacked, C-contiguous (one grasp's contiguous array: a view, no copy)."""
+    if len(arrays) == 1:
+        return np.ascontiguousarray(arrays[0])[None]
+    return np.ascontiguousarray(np.stack(arrays))
 
 
 def _chunk_bounds(geo: np.ndarray, threads: int, min_chunk: int = 256) -> np.ndarray:
@@ -158,14 +154,9 @@ def _to_solutions(batch: _Batch, X: np.ndarray, status: np.ndarray, wrenches: li
     geoms = batch.geoms
     mu = np.array([g.mu for g in geoms])[batch.geo]
     names = STATUS_NAMES[status]
-    feasible = (status == OPTIMAL) | (status == OPTIMAL_INACC) | (status == ZERO)
-    X = X * batch.bnorm[:, None]
-    X[~feasible] = np.nan
-    X[status == ZERO] = 0.0
-    mvf = np.where(feasible, np.maximum(X[:, 0], 0.0), np.inf)
-    normal = X[:, 1::3] / mu[:, None]
-    tangential = np.stack([X[:, 2::3], X[:, 3::3]], axis=-1)
-    at_limit, at_zero = classify_contacts(mvf, normal, tangential, mu[:, None])
+    # Unscaling and contact flags: one compiled loop, bit for bit the NumPy expressions of classify_contacts.
+    mvf, feasible, normal, tangential, at_limit, at_zero = unscale_forces(
+        np.ascontiguousarray(X), status, batch.bnorm, mu, BINDING_RTOL)
     out, start = [], 0
     for rg, w in zip(geoms, wrenches):
         sl = slice(start, start + len(w))

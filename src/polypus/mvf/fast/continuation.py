@@ -1,64 +1,91 @@
-"""Active-set continuation along a trajectory: one linear solve per step, still certified (numba).
+"""Active-set continuation along a trajectory: one small product per step, still certified (numba).
 
 Only the wrench ``b`` changes from one step to the next; the dual feasible
 set ``{y : c - A^T y in K*}`` does not. When the previous step was certified
 by the warm path with an active set whose rows pin the dual (``y`` where
 the active rows vanish) and the active set still holds, the dual optimum is
 the same ``y`` and only the forces change: they are the multipliers of the
-same active rows for the new ``b``,
+same active rows for the new ``b`` nearest to the previous ones ``lam0``,
 
-    lam = lam0 + M^T (M M^T)^+ (b - M lam0),
+    lam = lam0 + Q (b - M lam0),   Q = M^T (M M^T)^+,
 
-one solve with the previous step's factorisation of ``M M^T``; in practice
-the map is formed once per factorisation, ``lam = P lam0 + Q b`` with
-``Q = M^T (M M^T)^+`` and ``P = I - Q M`` (the projector on the multipliers
-that do not change the wrench), so that a step costs two small products. The result
-is certified like every other answer: the primal part of the certificate
-(``A x = b``, ``x`` in the cones, duality gap ``|x_0 - b^T y|``) is checked
-afresh; the dual part (``s = c - A^T y`` in the cones) is the previous
-step's, which holds because ``y`` is unchanged. If the certificate fails --
-a cup detaches, starts sliding or sticks again -- the step goes to the
-warm path, and from there to the interior-point method.
+with the previous step's factorisation of ``M M^T``. At a fixed ``y`` the
+forces are linear in the multipliers, ``x = D lam`` (a sticking cup's force
+is its three multipliers, a sliding cup's ``a (1, u/|u|)``, a detached cup's
+zero), and ``M lam = A D lam = A x``. So with ``x0 = D lam0`` the previous
+forces rescaled to this step,
+
+    x = x0 + G (b - A x0),   G = D Q  (n x m),
+
+and ``A x0`` is the previous step's ``A x`` (computed by its certificate)
+times the rescaling: a step costs one n x m product, and the map ``G`` is
+formed once per factorisation. The result is certified like every other
+answer: the primal part of the certificate (``A x = b``, ``x`` in the cones,
+duality gap ``|x_0 - b^T y|``) is checked afresh on the new ``x``; the dual
+part (``s = c - A^T y`` in the cones) is the previous step's, which holds
+because ``y`` is unchanged. If the certificate fails the multipliers are
+projected again with the factorisation itself (iterative refinement, two
+more tries); if that fails too -- a cup detaches, starts sliding or sticks
+again -- the step goes to the warm path, and from there to the
+interior-point method.
 """
 
 from __future__ import annotations
 
 import numba as nb
+import numpy as np
 
-from .cones import _soc_margin
-from .constants import KERNEL, TOL_FEAS, TOL_GAP
-from .warm import _chol_solve, forces, initial_multipliers, nearest_multipliers
+from .constants import JIT, KERNEL, TOL_FEAS, TOL_GAP
+from .warm import _chol_solve, forces, nearest_multipliers
 
 
 @nb.njit(**KERNEL)
-def certify_primal(A, m, b, K, x, y):
-    """The primal half of :func:`.warm.certify` and the duality gap, for a dual point already certified."""
+def certify_forces(A, m, b, K, x, y, ax):
+    """The primal half of :func:`.warm.certify` and the duality gap, for a dual point already certified.
+
+    ``|A x - b| <= tol``, ``x_0 >= -tol``, every cup's margin
+    ``x_{3k+1} - ||(x_{3k+2}, x_{3k+3})|| >= -tol`` (``tol = TOL_FEAS (1 +
+    max |x|)``) and ``|x_0 - b^T y| <= TOL_GAP max(1, |x_0|)``. The cone test
+    is taken squared, ``a = x_{3k+1} + tol >= 0`` and ``a^2 >= x_{3k+2}^2 +
+    x_{3k+3}^2``: the same condition without a square root. ``ax`` receives
+    ``A x`` (the next step's starting residual).
+    """
     n = 1 + 3 * K
     xnorm = 0.0
     for j in range(n):
         xnorm = max(xnorm, abs(x[j]))
     xtol = TOL_FEAS * (1.0 + xnorm)
-    by = 0.0
-    for r in range(m):
-        t = -b[r]
-        for j in range(n):
-            t += A[r, j] * x[j]
-        if not (abs(t) <= xtol):
-            return False
-        by += b[r] * y[r]
-    if not (x[0] >= -xtol):
-        return False
+    ok = x[0] >= -xtol
     for k in range(K):
         i = 1 + 3 * k
-        if not (_soc_margin(x[i], x[i + 1], x[i + 2]) >= -xtol):
-            return False
-    return abs(x[0] - by) <= TOL_GAP * max(1.0, abs(x[0]))
+        a = x[i] + xtol
+        ok = ok and a >= 0.0 and a * a >= x[i + 1] * x[i + 1] + x[i + 2] * x[i + 2]
+    by = 0.0
+    for r in range(m):
+        t = 0.0
+        for j in range(n):
+            t += A[r, j] * x[j]
+        ax[r] = t
+        ok = ok and abs(t - b[r]) <= xtol
+        by += b[r] * y[r]
+    return ok and abs(x[0] - by) <= TOL_GAP * max(1.0, abs(x[0]))
+
+
+@nb.njit(**JIT)
+def certify_primal(A, m, b, K, x, y):
+    """:func:`certify_forces` alone (for tests and callers without a workspace)."""
+    return certify_forces(A, m, b, K, x, y, np.empty(6))
 
 
 @nb.njit(**KERNEL)
-def continuation_operator(m, rows, ww):
-    """``ww.Q = M^T (M M^T)^+`` and ``ww.Pn = I - Q M`` from the factorisation of ``rows`` active rows."""
-    Mt, Q, Pn, v6, z6 = ww.Mt, ww.Q, ww.Pn, ww.v6, ww.z6
+def continuation_operator(A, m, K, cls, fvact, x, y, rows, ww):
+    """The map ``ww.G = (D M^T (M M^T)^+)^T`` (m x n) and ``ww.ax = A x`` for the certified forces ``x``.
+
+    ``M`` (``rows`` active rows) and its factorisation are ``ww``'s, at the
+    dual point ``y``; ``D`` is :func:`.warm.forces` at ``y``.
+    """
+    Mt, Q, G, v6, z6, lam = ww.Mt, ww.Q, ww.G, ww.v6, ww.z6, ww.r
+    n = 1 + 3 * K
     for c in range(m):
         for r in range(m):
             v6[r] = 0.0
@@ -68,40 +95,44 @@ def continuation_operator(m, rows, ww):
             t = 0.0
             for r in range(m):
                 t += Mt[j, r] * z6[r]
-            Q[j, c] = t
-    for j in range(rows):
-        for i in range(rows):
-            t = 1.0 if i == j else 0.0
-            for c in range(m):
-                t -= Q[j, c] * Mt[i, c]
-            Pn[j, i] = t
+            lam[j] = t
+        forces(A, m, K, cls, fvact, ww.x_try, y, lam, ww.nus)
+        for j in range(n):
+            G[c, j] = ww.x_try[j]
+    for r in range(m):
+        t = 0.0
+        for j in range(n):
+            t += A[r, j] * x[j]
+        ww.ax[r] = t
 
 
 @nb.njit(**KERNEL)
-def continue_step(A, m, b, K, cls, fvact, x, y, rows, ww):
+def continue_step(A, m, b, K, cls, fvact, f, xp, x, y, rows, ww):
     """Forces for the new wrench ``b`` with the previous active set, dual and factorisation.
 
-    On entry ``x`` holds the previous forces rescaled to this step and ``y``
-    the previous (certified) dual; ``ww`` the factorisation of ``rows``
-    active rows at that ``y``. Returns True when the new forces are
-    certified (one solve; a second, refining one only if the first misses
-    the certificate).
+    ``xp`` holds the previous step's certified forces and ``f`` the rescaling
+    to this step's normalisation; ``y`` the previous (certified) dual;
+    ``ww`` the map of :func:`continuation_operator` and ``ww.ax = A xp``.
+    Returns True when the new forces, in ``ww.x_try``, are certified (then
+    ``ww.ax`` is their ``A x``). Otherwise ``x`` holds ``f xp``.
     """
-    lam, lam0 = ww.lam, ww.r
-    initial_multipliers(K, cls, fvact, x, lam0)
-    for j in range(rows):
-        t = 0.0
-        for c in range(m):
-            t += ww.Q[j, c] * b[c]
-        for i in range(rows):
-            t += ww.Pn[j, i] * lam0[i]
-        lam[j] = t
-    for attempt in range(3):
-        if attempt:  # refine: projection rounds with the factorisation itself
-            nearest_multipliers(m, b, K, cls, fvact, x, rows, ww, attempt)
-        forces(A, m, K, cls, fvact, ww.x_try, y, lam, ww.nus)
-        if certify_primal(A, m, b, K, ww.x_try, y):
-            for j in range(1 + 3 * K):
-                x[j] = ww.x_try[j]
+    n = 1 + 3 * K
+    G, xt, v6 = ww.G, ww.x_try, ww.v6
+    for c in range(m):
+        v6[c] = b[c] - f * ww.ax[c]
+    for j in range(n):
+        xt[j] = f * xp[j]
+    for c in range(m):
+        rc = v6[c]
+        for j in range(n):
+            xt[j] += G[c, j] * rc
+    if certify_forces(A, m, b, K, xt, y, ww.ax):
+        return True
+    for j in range(n):
+        x[j] = f * xp[j]
+    for attempt in range(1, 3):  # refine: projection rounds with the factorisation itself
+        nearest_multipliers(m, b, K, cls, fvact, x, rows, ww, attempt)
+        forces(A, m, K, cls, fvact, xt, y, ww.lam, ww.nus)
+        if certify_forces(A, m, b, K, xt, y, ww.ax):
             return True
     return False

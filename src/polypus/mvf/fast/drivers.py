@@ -71,39 +71,46 @@ def solve_chunk(steps, K, warm, start, stop, out):
         A = A_all[g]
         if have and g == prev_g:
             f = prev_bn / bnorm[t]
+            if rows > 0 and continue_step(A, m, b[t], K, cls, fvact, f, xp, x, y, rows, ww):
+                # y is the previous step's: only the forces change.
+                xt = ww.x_try
+                for j in range(n):
+                    xp[j] = xt[j]
+                status[t] = OPTIMAL
+                iters[t] = 0
+                path[t] = CONTINUED
+                _store(t, n, xt, y, X, Y)
+                prev_bn = bnorm[t]
+                continue
             for j in range(n):
                 xp[j] *= f
                 x[j] = xp[j]
             for r in range(6):
                 y[r] = yp[r]
-            way = CONTINUED
-            hit = rows > 0 and continue_step(A, m, b[t], K, cls, fvact, x, y, rows, ww)
-            if not hit:
-                way = WARM
-                rows = warm_step(A, m, b[t], K, cls, fvact, x, y, s, ww)
-                if rows < 0 and loose:
-                    # Second try: weakly active cups (tiny force, tiny slack margin) detached.
-                    for j in range(n):
-                        x[j] = xp[j]
-                    for r in range(6):
-                        y[r] = yp[r]
-                    for k in range(K):
-                        cls[k] = ww.cls_loose[k]
-                    rows = warm_step(A, m, b[t], K, cls, fvact2, x, y, s, ww)
-                    fvact = fvact2
-                    loose = False
-                hit = rows >= 0
-                rows = max(rows, 0)
-                if rows > 0:
-                    continuation_operator(m, rows, ww)
+            rows = warm_step(A, m, b[t], K, cls, fvact, x, y, s, ww)
+            if rows < 0 and loose:
+                # Second try: weakly active cups (tiny force, tiny slack margin) detached.
+                for j in range(n):
+                    x[j] = xp[j]
+                for r in range(6):
+                    y[r] = yp[r]
+                for k in range(K):
+                    cls[k] = ww.cls_loose[k]
+                rows = warm_step(A, m, b[t], K, cls, fvact2, x, y, s, ww)
+                fvact = fvact2
+                loose = False
+            hit = rows >= 0
+            rows = max(rows, 0)
             if hit:
+                if rows > 0:
+                    continuation_operator(A, m, K, cls, fvact, x, y, rows, ww)
                 for j in range(n):
                     xp[j] = x[j]
                 for r in range(6):
                     yp[r] = y[r]
                 status[t] = OPTIMAL
                 iters[t] = 0
-                path[t] = way
+                path[t] = WARM
                 _store(t, n, x, y, X, Y)
                 prev_bn = bnorm[t]
                 continue

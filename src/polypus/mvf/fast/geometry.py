@@ -151,7 +151,8 @@ def _reduce_many(p_G: np.ndarray, n_G: np.ndarray, mus: np.ndarray) -> list[Redu
         Uf = U[full]
         A = Uf.transpose(0, 2, 1) @ A_full[full]  # (F, 6, n)
         G = A @ A.transpose(0, 2, 1)
-        P_min = np.linalg.solve(G, A).transpose(0, 2, 1)  # (F, n, 6)
+        # (F, n, 6), C-contiguous as the kernels take it (a transposed view would be copied at every solve).
+        P_min = np.ascontiguousarray(np.linalg.solve(G, A).transpose(0, 2, 1))
         y_hat = np.linalg.solve(G, A[:, :, 0:1])[:, :, 0]  # G y = A c with c = e_0
         s_hat = -(A.transpose(0, 2, 1) @ y_hat[:, :, None])[:, :, 0]
         s_hat[:, 0] += 1.0
