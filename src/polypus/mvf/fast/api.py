@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 
 import numba as nb
@@ -17,6 +16,7 @@ from .geometry import ReducedGeometry, reduce_geometry, reduce_geometry_many, sh
 from .ipm import ipm_solve, ipm_work
 from .lane_state import FALLBACK, LANES, lane_workspace
 from .lockstep import solve_cold, solve_lanes
+from .pool import run_all
 from .records import Results, Steps
 from .scaling import normalise_wrenches, unscale_forces
 
@@ -119,12 +119,7 @@ def run_kernels(batch: _Batch, threads: int, warm: bool = True, lockstep: bool =
 
     # The kernels release the GIL: Python threads run the chunks in parallel
     # without a second, parallel=True compilation of the drivers.
-    if threads == 1 or len(bounds) <= 2:
-        for c in range(len(bounds) - 1):
-            run(c)
-    else:
-        with ThreadPoolExecutor(threads) as pool:
-            list(pool.map(run, range(len(bounds) - 1)))
+    run_all(run, range(len(bounds) - 1))
     return tuple(out)
 
 
@@ -138,11 +133,7 @@ def _run_cold(batch: _Batch, steps: Steps, threads: int, out: Results) -> None:
         solve_cold(lane_workspace(batch.K), batch.K, steps, share, out, redone)
         return redone
 
-    if len(shares) <= 1:
-        flags = [run(c) for c in shares]
-    else:
-        with ThreadPoolExecutor(len(shares)) as pool:
-            flags = list(pool.map(run, shares))
+    flags = run_all(run, shares)
     out.path[todo] = IPM
     for f in flags:
         out.path[f] = QR_REDONE
@@ -224,7 +215,8 @@ def solve_mvf_fast_many(
     p_G = np.asarray(p_G, dtype=float)
     n_G = np.asarray(n_G, dtype=float)
     B = len(p_G)
-    mus = np.broadcast_to(np.asarray(mu, dtype=float), (B,))
+    mus = np.asarray(mu, dtype=float)
+    mus = np.full(B, float(mus)) if mus.ndim == 0 else np.broadcast_to(mus, (B,))
     wrenches = [np.atleast_2d(np.asarray(w, dtype=float)) for w in wrench]
     geoms = reduce_geometry_many(p_G, n_G, mus)
     batch = prepare_batch(geoms, wrenches)

@@ -106,33 +106,39 @@ def continuation_operator(A, m, K, cls, fvact, x, y, rows, ww):
         ww.ax[r] = t
 
 
-@nb.njit(**KERNEL)
-def continue_step(A, m, b, K, cls, fvact, f, xp, x, y, rows, ww):
-    """Forces for the new wrench ``b`` with the previous active set, dual and factorisation.
+@nb.njit(inline="always", **KERNEL)
+def continue_step(A, m, b, K, f, xp, y, G, ax, xt):
+    """Forces ``xt`` for the new wrench ``b`` with the previous active set, dual and factorisation.
 
     ``xp`` holds the previous step's certified forces and ``f`` the rescaling
-    to this step's normalisation; ``y`` the previous (certified) dual;
-    ``ww`` the map of :func:`continuation_operator` and ``ww.ax = A xp``.
-    Returns True when the new forces, in ``ww.x_try``, are certified (then
-    ``ww.ax`` is their ``A x``). Otherwise ``x`` holds ``f xp``.
+    to this step's normalisation; ``y`` the previous (certified) dual; ``G``
+    the map of :func:`continuation_operator` and ``ax = A xp``. Returns True
+    when ``xt`` is certified (``ax`` is then its ``A x``). Inlined into the
+    driver, with the arrays it needs rather than the whole workspace (a call
+    passes every member of a NamedTuple).
     """
     n = 1 + 3 * K
-    G, xt, v6 = ww.G, ww.x_try, ww.v6
-    for c in range(m):
-        v6[c] = b[c] - f * ww.ax[c]
     for j in range(n):
         xt[j] = f * xp[j]
     for c in range(m):
-        rc = v6[c]
+        rc = b[c] - f * ax[c]
         for j in range(n):
             xt[j] += G[c, j] * rc
-    if certify_forces(A, m, b, K, xt, y, ww.ax):
-        return True
-    for j in range(n):
-        x[j] = f * xp[j]
-    for attempt in range(1, 3):  # refine: projection rounds with the factorisation itself
+    return certify_forces(A, m, b, K, xt, y, ax)
+
+
+@nb.njit(**KERNEL)
+def refine_step(A, m, b, K, cls, fvact, x, y, rows, ww):
+    """Second and third tries of a step :func:`continue_step` missed: the multipliers projected again.
+
+    ``x`` holds the previous forces rescaled to this step. Each try takes
+    the multipliers nearest to them that balance ``b`` with the factorisation
+    itself, one then two rounds (iterative refinement). Returns True when the
+    forces in ``ww.x_try`` are certified.
+    """
+    for attempt in range(1, 3):
         nearest_multipliers(m, b, K, cls, fvact, x, rows, ww, attempt)
-        forces(A, m, K, cls, fvact, xt, y, ww.lam, ww.nus)
-        if certify_forces(A, m, b, K, xt, y, ww.ax):
+        forces(A, m, K, cls, fvact, ww.x_try, y, ww.lam, ww.nus)
+        if certify_forces(A, m, b, K, ww.x_try, y, ww.ax):
             return True
     return False

@@ -19,7 +19,7 @@ import numba as nb
 import numpy as np
 
 from .constants import JIT, OPTIMAL, OPTIMAL_INACC
-from .continuation import continuation_operator, continue_step
+from .continuation import continuation_operator, continue_step, refine_step
 from .ipm import ipm_solve, ipm_work
 from .warm import CLASSIFY_RTOL, CLASSIFY_RTOL_LOOSE, classify, warm_step, warm_work
 
@@ -49,9 +49,11 @@ def solve_chunk(steps, K, warm, start, stop, out):
     w = ipm_work(K)
     ww = warm_work(K)
     cls, xp, yp = ww.cls, ww.x_prev, ww.y_prev
+    G, ax, xt = ww.G, ww.ax, ww.x_try
     x = np.empty(n)
     s = np.empty(n)
     y = np.zeros(6)
+    bt = np.zeros(6)
     # Initial values computed, not literal: a literal False or 0 passed on to
     # a kernel makes numba compile that kernel a second time for the literal.
     unset = warm != warm
@@ -62,18 +64,30 @@ def solve_chunk(steps, K, warm, start, stop, out):
     rows = start - start  # active rows of the reusable factorisation (0: none)
     prev_g = -1
     prev_bn = 1.0
+    cur_g = geo[start] if stop > start else 0
+    m = m_all[cur_g]
+    A = A_all[cur_g]
     for t in range(start, stop):
         if skip[t]:
             have = False
             continue
         g = geo[t]
-        m = m_all[g]
-        A = A_all[g]
+        if g != cur_g:  # a view per grasp, not per step (each costs two atomic reference counts)
+            cur_g = g
+            m = m_all[g]
+            A = A_all[g]
         if have and g == prev_g:
             f = prev_bn / bnorm[t]
-            if rows > 0 and continue_step(A, m, b[t], K, cls, fvact, f, xp, x, y, rows, ww):
+            for c in range(m):  # a copy, not a view: no reference count per step
+                bt[c] = b[t, c]
+            hit = rows > 0 and continue_step(A, m, bt, K, f, xp, y, G, ax, xt)
+            if not hit:
+                for j in range(n):
+                    xp[j] *= f
+                    x[j] = xp[j]
+                hit = rows > 0 and refine_step(A, m, b[t], K, cls, fvact, x, y, rows, ww)
+            if hit:
                 # y is the previous step's: only the forces change.
-                xt = ww.x_try
                 for j in range(n):
                     xp[j] = xt[j]
                 status[t] = OPTIMAL
@@ -82,9 +96,6 @@ def solve_chunk(steps, K, warm, start, stop, out):
                 _store(t, n, xt, y, X, Y)
                 prev_bn = bnorm[t]
                 continue
-            for j in range(n):
-                xp[j] *= f
-                x[j] = xp[j]
             for r in range(6):
                 y[r] = yp[r]
             rows = warm_step(A, m, b[t], K, cls, fvact, x, y, s, ww)

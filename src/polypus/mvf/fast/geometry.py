@@ -123,11 +123,13 @@ def reduce_geometry_many(p_G: np.ndarray, n_G: np.ndarray, mu) -> list[ReducedGe
     p_G = np.asarray(p_G, dtype=float)
     n_G = np.asarray(n_G, dtype=float)
     B = len(p_G)
-    mus = np.broadcast_to(np.asarray(mu, dtype=float), (B,))
+    mus = np.asarray(mu, dtype=float)
+    if mus.shape != (B,):
+        mus = np.broadcast_to(mus, (B,))
     keys = [array_key(float(mus[b]), p_G[b], n_G[b]) for b in range(B)]
     out: list = [_RECENT.get(k) for k in keys]
-    todo = np.array([b for b in range(B) if out[b] is None], dtype=int)
-    if len(todo):
+    todo = [b for b in range(B) if out[b] is None]
+    if todo:
         for b, rg in zip(todo, _reduce_many(p_G[todo].copy(), n_G[todo].copy(), mus[todo])):
             out[b] = _RECENT.put(keys[b], rg)
     return out
