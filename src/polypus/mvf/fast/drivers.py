@@ -35,6 +35,19 @@ def _store(t, n, x, y, X, Y):
         Y[t, r] = y[r]
 
 
+@nb.njit(inline="always", **JIT)
+def _accept(t, n, x, y, xp, yp, way, out):
+    """Step ``t`` solved by ``way`` (certified): its answer stored, and kept as the next step's start."""
+    for j in range(n):
+        xp[j] = x[j]
+    for r in range(6):
+        yp[r] = y[r]
+    out.status[t] = OPTIMAL
+    out.iters[t] = 0
+    out.path[t] = way
+    _store(t, n, x, y, out.X, out.Y)
+
+
 @nb.njit(**JIT)
 def solve_chunk(steps, K, warm, start, stop, out):
     """Solve steps ``start:stop`` in sequence with one workspace.
@@ -86,14 +99,8 @@ def solve_chunk(steps, K, warm, start, stop, out):
                     xp[j] *= f
                     x[j] = xp[j]
                 hit = rows > 0 and refine_step(A, m, b[t], K, cls, fvact, x, y, rows, ww)
-            if hit:
-                # y is the previous step's: only the forces change.
-                for j in range(n):
-                    xp[j] = xt[j]
-                status[t] = OPTIMAL
-                iters[t] = 0
-                path[t] = CONTINUED
-                _store(t, n, xt, y, X, Y)
+            if hit:  # y is the previous step's: only the forces change
+                _accept(t, n, xt, y, xp, yp, CONTINUED, out)
                 prev_bn = bnorm[t]
                 continue
             for r in range(6):
@@ -115,14 +122,7 @@ def solve_chunk(steps, K, warm, start, stop, out):
             if hit:
                 if rows > 0:
                     continuation_operator(A, m, K, cls, fvact, x, y, rows, ww)
-                for j in range(n):
-                    xp[j] = x[j]
-                for r in range(6):
-                    yp[r] = y[r]
-                status[t] = OPTIMAL
-                iters[t] = 0
-                path[t] = WARM
-                _store(t, n, x, y, X, Y)
+                _accept(t, n, x, y, xp, yp, WARM, out)
                 prev_bn = bnorm[t]
                 continue
         st, it = ipm_solve(A, m, b[t], steps.P[g], steps.shat[g], steps.yhat[g], K, x, y, s, w)
