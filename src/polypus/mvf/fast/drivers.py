@@ -19,7 +19,7 @@ import numba as nb
 import numpy as np
 
 from .constants import JIT, OPTIMAL, OPTIMAL_INACC
-from .continuation import continuation_operator, continue_step
+from .continuation import continuation_operator, continue_step, refine_step
 from .ipm import ipm_solve, ipm_work
 from .warm import CLASSIFY_RTOL, CLASSIFY_RTOL_LOOSE, classify, warm_step, warm_work
 
@@ -33,6 +33,19 @@ def _store(t, n, x, y, X, Y):
         X[t, j] = x[j]
     for r in range(6):
         Y[t, r] = y[r]
+
+
+@nb.njit(inline="always", **JIT)
+def _accept(t, n, x, y, xp, yp, way, out):
+    """Step ``t`` solved by ``way`` (certified): its answer stored, and kept as the next step's start."""
+    for j in range(n):
+        xp[j] = x[j]
+    for r in range(6):
+        yp[r] = y[r]
+    out.status[t] = OPTIMAL
+    out.iters[t] = 0
+    out.path[t] = way
+    _store(t, n, x, y, out.X, out.Y)
 
 
 @nb.njit(**JIT)
@@ -49,9 +62,11 @@ def solve_chunk(steps, K, warm, start, stop, out):
     w = ipm_work(K)
     ww = warm_work(K)
     cls, xp, yp = ww.cls, ww.x_prev, ww.y_prev
+    G, ax, xt = ww.G, ww.ax, ww.x_try
     x = np.empty(n)
     s = np.empty(n)
     y = np.zeros(6)
+    bt = np.zeros(6)
     # Initial values computed, not literal: a literal False or 0 passed on to
     # a kernel makes numba compile that kernel a second time for the literal.
     unset = warm != warm
@@ -62,49 +77,52 @@ def solve_chunk(steps, K, warm, start, stop, out):
     rows = start - start  # active rows of the reusable factorisation (0: none)
     prev_g = -1
     prev_bn = 1.0
+    cur_g = geo[start] if stop > start else 0
+    m = m_all[cur_g]
+    A = A_all[cur_g]
     for t in range(start, stop):
         if skip[t]:
             have = False
             continue
         g = geo[t]
-        m = m_all[g]
-        A = A_all[g]
+        if g != cur_g:  # a view per grasp, not per step (each costs two atomic reference counts)
+            cur_g = g
+            m = m_all[g]
+            A = A_all[g]
         if have and g == prev_g:
             f = prev_bn / bnorm[t]
-            for j in range(n):
-                xp[j] *= f
-                x[j] = xp[j]
+            for c in range(m):  # a copy, not a view: no reference count per step
+                bt[c] = b[t, c]
+            hit = rows > 0 and continue_step(A, m, bt, K, f, xp, y, G, ax, xt)
+            if not hit:
+                for j in range(n):
+                    xp[j] *= f
+                    x[j] = xp[j]
+                hit = rows > 0 and refine_step(A, m, b[t], K, cls, fvact, x, y, rows, ww)
+            if hit:  # y is the previous step's: only the forces change
+                _accept(t, n, xt, y, xp, yp, CONTINUED, out)
+                prev_bn = bnorm[t]
+                continue
             for r in range(6):
                 y[r] = yp[r]
-            way = CONTINUED
-            hit = rows > 0 and continue_step(A, m, b[t], K, cls, fvact, x, y, rows, ww)
-            if not hit:
-                way = WARM
-                rows = warm_step(A, m, b[t], K, cls, fvact, x, y, s, ww)
-                if rows < 0 and loose:
-                    # Second try: weakly active cups (tiny force, tiny slack margin) detached.
-                    for j in range(n):
-                        x[j] = xp[j]
-                    for r in range(6):
-                        y[r] = yp[r]
-                    for k in range(K):
-                        cls[k] = ww.cls_loose[k]
-                    rows = warm_step(A, m, b[t], K, cls, fvact2, x, y, s, ww)
-                    fvact = fvact2
-                    loose = False
-                hit = rows >= 0
-                rows = max(rows, 0)
-                if rows > 0:
-                    continuation_operator(m, rows, ww)
-            if hit:
+            rows = warm_step(A, m, b[t], K, cls, fvact, x, y, s, ww)
+            if rows < 0 and loose:
+                # Second try: weakly active cups (tiny force, tiny slack margin) detached.
                 for j in range(n):
-                    xp[j] = x[j]
+                    x[j] = xp[j]
                 for r in range(6):
-                    yp[r] = y[r]
-                status[t] = OPTIMAL
-                iters[t] = 0
-                path[t] = way
-                _store(t, n, x, y, X, Y)
+                    y[r] = yp[r]
+                for k in range(K):
+                    cls[k] = ww.cls_loose[k]
+                rows = warm_step(A, m, b[t], K, cls, fvact2, x, y, s, ww)
+                fvact = fvact2
+                loose = False
+            hit = rows >= 0
+            rows = max(rows, 0)
+            if hit:
+                if rows > 0:
+                    continuation_operator(A, m, K, cls, fvact, x, y, rows, ww)
+                _accept(t, n, x, y, xp, yp, WARM, out)
                 prev_bn = bnorm[t]
                 continue
         st, it = ipm_solve(A, m, b[t], steps.P[g], steps.shat[g], steps.yhat[g], K, x, y, s, w)
