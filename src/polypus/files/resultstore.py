@@ -62,7 +62,7 @@ class ResultStore:
 
             ids: set[str] = set()
             for f in self._files():
-                ids.update(pq.read_table(f, columns=[ID]).column(ID).to_pylist())
+                ids.update(pq.ParquetFile(f).read(columns=[ID]).column(ID).to_pylist())
             self._ids = ids
         return set(self._ids)
 
@@ -112,7 +112,8 @@ class ResultStore:
         import pyarrow as pa
         import pyarrow.parquet as pq
 
-        tables = [pq.read_table(f).replace_schema_metadata(None) for f in self._files()]
+        # ParquetFile, not pq.read_table: the latter imports pyarrow.dataset (and pandas), 0.6 s a first time.
+        tables = [pq.ParquetFile(f).read().replace_schema_metadata(None) for f in self._files()]
         tables = [t for t in tables if len(t)]
         if not tables:
             return pa.table({ID: pa.array([], type=pa.large_string())})
