@@ -143,7 +143,7 @@ def store_lane(lanes, l, code, out):
 
 
 @nb.njit(**JIT)
-def direction(lanes, K, sc, res, wk, col, d, corr, e1, e2, e3):
+def direction(lanes, K, sc, res, wk, col, d, corr, e1, e2, e3, refine):
     """Predictor or corrector direction ``d`` with iterative refinement (``corr`` the correction)."""
     n = 1 + 3 * K
     L = LANES
@@ -169,7 +169,7 @@ def direction(lanes, K, sc, res, wk, col, d, corr, e1, e2, e3):
         wk.thr[l] *= REFINE_RTOL
         wk.thr2[l] = min(wk.thr[l], 1e-2 * TOL_FEAS * lanes.tau[l])
         wk.done[l] = lanes.problem[l] < 0
-    for _ in range(MAX_REFINE):
+    for _ in range(refine):
         if kkt_residual(lanes, K, sc, wk, r1, r2, r3, d, e1, e2, e3):
             break
         kkt_solve(lanes, K, sc, col, wk.den, e1, e2, e3, corr, wk.g)
@@ -231,7 +231,7 @@ def iterate(lanes, K, sc, res, dirs, wk):
     for l in range(L):
         wk.eta[l] = 1.0
         wk.rk[l] = -lanes.tau[l] * lanes.kap[l]
-    direction(lanes, K, sc, res, wk, col, d, corr, ee.dx, ee.dy, ee.dtau)
+    direction(lanes, K, sc, res, wk, col, d, corr, ee.dx, ee.dy, ee.dtau, 0)
     for l in range(L):
         a = min(1.0, wk.step[l])
         wk.sigma[l] = (1.0 - a) ** 3
@@ -259,7 +259,7 @@ def iterate(lanes, K, sc, res, dirs, wk):
             il0 = 1.0 / l0
             q[U((i + 1) * L + l)] = (c1 - q0 * l1) * il0
             q[U((i + 2) * L + l)] = (c2 - q0 * l2) * il0
-    direction(lanes, K, sc, res, wk, col, d, corr, ee.dx, ee.dy, ee.dtau)
+    direction(lanes, K, sc, res, wk, col, d, corr, ee.dx, ee.dy, ee.dtau, MAX_REFINE)
     for l in range(L):
         a = min(1.0, 0.99 * wk.step[l])
         wk.step[l] = a if lanes.problem[l] >= 0 else 0.0
