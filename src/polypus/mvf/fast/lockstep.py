@@ -259,7 +259,7 @@ def iterate(lanes, K, sc, res, dirs, wk):
             il0 = 1.0 / l0
             q[U((i + 1) * L + l)] = (c1 - q0 * l1) * il0
             q[U((i + 2) * L + l)] = (c2 - q0 * l2) * il0
-    direction(lanes, K, sc, res, wk, col, d, corr, ee.dx, ee.dy, ee.dtau, MAX_REFINE)
+    direction(lanes, K, sc, res, wk, col, d, corr, ee.dx, ee.dy, ee.dtau, 1)
     for l in range(L):
         a = min(1.0, 0.99 * wk.step[l])
         wk.step[l] = a if lanes.problem[l] >= 0 else 0.0
