@@ -5,11 +5,12 @@ problems of the same cup count are iterated together by the homogeneous
 self-dual method of :mod:`.ipm` (same start, same Mehrotra predictor-
 corrector, same tolerances and termination tests), with the Newton systems
 solved by a Cholesky factorisation of the normal matrix (see
-:mod:`.lane_algebra`). A finished lane takes the next problem at once. A
-lane that the Cholesky path cannot finish -- a collapsed pivot, an iterate
-leaving the cone, a vanishing step, the iteration limit -- is solved again
-from the start by the QR kernel of :mod:`.ipm`, so every answer still ends
-with the same optimality or infeasibility certificate. (The QR kernel is compiled into
+:mod:`.lane_algebra`) and refined less (:data:`PREDICTOR_REFINE`). A
+finished lane takes the next problem at once. A lane that the Cholesky path
+cannot finish -- a collapsed pivot, an iterate leaving the cone, a vanishing
+step, the iteration limit -- is solved again from the start by the QR kernel
+of :mod:`.ipm`, so every answer still ends with the same optimality or
+infeasibility certificate. (The QR kernel is compiled into
 :func:`solve_cold`: see :mod:`.drivers` on numba's cache.)
 """
 
@@ -20,12 +21,21 @@ import math
 import numba as nb
 import numpy as np
 
-from .constants import INFEASIBLE, JIT, MAX_ITER, MAX_REFINE, OPTIMAL, REFINE_RTOL, TOL_FEAS, TOL_GAP, TOL_INFEAS
+from .constants import INFEASIBLE, JIT, MAX_ITER, OPTIMAL, REFINE_RTOL, TOL_FEAS, TOL_GAP, TOL_INFEAS
 from .ipm import ipm_solve, ipm_work
 from .lane_algebra import apply_W, factor_normal, kkt_residual, kkt_solve, max_step, normal_solve, nt_scaling
 from .lane_state import FALLBACK, LANES, U
 
 L = LANES
+#: Refinement steps of the two directions. The predictor only sets the
+#: centring ``sigma`` and the second-order term of the corrector, and the
+#: iterate moves along the corrector alone, so the predictor is not refined;
+#: one step on the corrector kept the iteration count (a second step, as in
+#: :mod:`.ipm`, did not lower it on the cold 6-cup set). Every answer is still accepted only by
+#: the termination tests of :func:`lane_status`, or redone by the QR kernel.
+PREDICTOR_REFINE = 0
+CORRECTOR_REFINE = 1
+
 
 @nb.njit(**JIT)
 def residuals(lanes, K, res, lo, hi):
@@ -143,20 +153,15 @@ def store_lane(lanes, l, code, out):
 
 
 @nb.njit(**JIT)
-def direction(lanes, K, sc, res, wk, col, d, corr, e1, e2, e3, refine):
-    """Predictor or corrector direction ``d`` with iterative refinement (``corr`` the correction)."""
+def refine_direction(lanes, K, sc, wk, col, r1, r2, r3, d, corr, e1, e2, e3, refine):
+    """At most ``refine`` steps of iterative refinement of ``d`` on the reduced KKT system.
+
+    A lane stops once its residual is below ``REFINE_RTOL`` of the right-hand
+    side (and its primal rows below a hundredth of the feasibility tolerance);
+    the loop stops when every lane has.
+    """
     n = 1 + 3 * K
     L = LANES
-    r1, r2, r3, eta = wk.r1, wk.r2, wk.r3, wk.eta
-    apply_W(wk.q, wk.g, K, sc, False)
-    for j in range(n):
-        for l in range(L):
-            r1[U(j * L + l)] = -eta[l] * res.rd[U(j * L + l)] - wk.g[U(j * L + l)]
-    for l in range(L):
-        for r in range(6):
-            r2[U(r * L + l)] = -eta[l] * res.rp[U(r * L + l)]
-        r3[l] = -eta[l] * res.rg[l] - wk.rk[l] / lanes.tau[l]
-    kkt_solve(lanes, K, sc, col, wk.den, r1, r2, r3, d, wk.g)
     for l in range(L):
         t = abs(r3[l])
         for r in range(6):
@@ -180,6 +185,25 @@ def direction(lanes, K, sc, res, wk, col, d, corr, e1, e2, e3, refine):
             d.dtau[l] = d.dtau[l] if wk.done[l] else d.dtau[l] + corr.dtau[l]
             for r in range(6):
                 d.dy[U(r * L + l)] = d.dy[U(r * L + l)] if wk.done[l] else d.dy[U(r * L + l)] + corr.dy[U(r * L + l)]
+
+
+@nb.njit(**JIT)
+def direction(lanes, K, sc, res, wk, col, d, corr, e1, e2, e3, refine):
+    """Predictor or corrector direction ``d``, ``refine`` refinement steps (``corr`` the correction)."""
+    n = 1 + 3 * K
+    L = LANES
+    r1, r2, r3, eta = wk.r1, wk.r2, wk.r3, wk.eta
+    apply_W(wk.q, wk.g, K, sc, False)
+    for j in range(n):
+        for l in range(L):
+            r1[U(j * L + l)] = -eta[l] * res.rd[U(j * L + l)] - wk.g[U(j * L + l)]
+    for l in range(L):
+        for r in range(6):
+            r2[U(r * L + l)] = -eta[l] * res.rp[U(r * L + l)]
+        r3[l] = -eta[l] * res.rg[l] - wk.rk[l] / lanes.tau[l]
+    kkt_solve(lanes, K, sc, col, wk.den, r1, r2, r3, d, wk.g)
+    if refine > 0:
+        refine_direction(lanes, K, sc, wk, col, r1, r2, r3, d, corr, e1, e2, e3, refine)
     # Slack and kappa directions, step to the boundary.
     A, ds = lanes.A, wk.ds
     for j in range(n):
@@ -231,7 +255,7 @@ def iterate(lanes, K, sc, res, dirs, wk):
     for l in range(L):
         wk.eta[l] = 1.0
         wk.rk[l] = -lanes.tau[l] * lanes.kap[l]
-    direction(lanes, K, sc, res, wk, col, d, corr, ee.dx, ee.dy, ee.dtau, 0)
+    direction(lanes, K, sc, res, wk, col, d, corr, ee.dx, ee.dy, ee.dtau, PREDICTOR_REFINE)
     for l in range(L):
         a = min(1.0, wk.step[l])
         wk.sigma[l] = (1.0 - a) ** 3
@@ -259,7 +283,7 @@ def iterate(lanes, K, sc, res, dirs, wk):
             il0 = 1.0 / l0
             q[U((i + 1) * L + l)] = (c1 - q0 * l1) * il0
             q[U((i + 2) * L + l)] = (c2 - q0 * l2) * il0
-    direction(lanes, K, sc, res, wk, col, d, corr, ee.dx, ee.dy, ee.dtau, 1)
+    direction(lanes, K, sc, res, wk, col, d, corr, ee.dx, ee.dy, ee.dtau, CORRECTOR_REFINE)
     for l in range(L):
         a = min(1.0, 0.99 * wk.step[l])
         wk.step[l] = a if lanes.problem[l] >= 0 else 0.0
