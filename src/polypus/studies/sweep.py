@@ -380,15 +380,20 @@ def _finite_or_none(values: np.ndarray) -> list:
     return out if finite.all() else [v if f else None for v, f in zip(out, finite.tolist())]
 
 
+def failure_reason(exc: Exception) -> str:
+    """A failed case's ``reason``: the message of an invalid case or of one that cannot hold; a bug named as one."""
+    if isinstance(exc, PolypusError):
+        return str(exc)
+    return f"internal error (a bug in polypus): {type(exc).__name__}: {exc}"
+
+
 def solve_case(case: Case, solver: str, cache: CaseCache | None = None):
     """Validate and solve one case; the :class:`ScenarioResult` or the reason it failed."""
     try:
         scenario = parse_scenario(case.data, f"case {case.index}")
         return solve_prepared((cache or CaseCache()).prepare(scenario), solver)
-    except PolypusError as exc:  # an invalid case or one that cannot hold: its reason is its row
-        return str(exc)
-    except Exception as exc:  # noqa: BLE001 - a case never aborts the sweep; a bug is named as one
-        return f"internal error (a bug in polypus): {type(exc).__name__}: {exc}"
+    except Exception as exc:  # noqa: BLE001 - a case never aborts the sweep: its reason is its row
+        return failure_reason(exc)
 
 
 def solve_batch(cases: list[Case], solver: str, cups: "CupChoice | None" = None) -> list[dict]:

@@ -30,12 +30,11 @@ from typing import Any
 
 import numpy as np
 
-from ..exceptions import PolypusError
 from ..pipeline import Prepared, ScenarioResult, solve_prepared_many
 from ..scenario.files import parse_scenario
 from .case_cache import CaseCache
 from .sweep import (CURVE_POINTS, Case, CupChoice, _input_columns, _retime_columns, _single_thread_numba,
-                    solve_case)
+                    failure_reason, solve_case)
 
 #: Most cases prepared and solved at once in a batch (bounds the solutions held in memory).
 SUB_BATCH_CASES = 32
@@ -104,10 +103,8 @@ def _prepare(case: Case, cache: CaseCache) -> Prepared | str:
     """The case validated and prepared, or the reason it cannot be (as :func:`.sweep.solve_case` words it)."""
     try:
         return cache.prepare(parse_scenario(case.data, f"case {case.index}"))
-    except PolypusError as exc:
-        return str(exc)
-    except Exception as exc:  # noqa: BLE001 - a case never aborts the sweep; a bug is named as one
-        return f"internal error (a bug in polypus): {type(exc).__name__}: {exc}"
+    except Exception as exc:  # noqa: BLE001 - a case never aborts the sweep: its reason is its row
+        return failure_reason(exc)
 
 
 def _failure_values(case: Case, reason: str) -> dict[str, Any]:
