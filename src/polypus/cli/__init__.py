@@ -7,6 +7,7 @@ import typer
 
 from .app_commands import app_command
 from .bench_command import bench
+from .cache_command import cache
 from .retime_commands import retime
 from .search_commands import search
 from .simulate_command import simulate
@@ -23,6 +24,7 @@ app.command("worst-case")(worst_case_cmd)
 app.command()(sweep)
 app.command()(report)
 app.command()(simulate)
+app.command()(cache)
 app.command("app")(app_command)
 app.command(context_settings={"allow_extra_args": True, "ignore_unknown_options": True})(bench)
 

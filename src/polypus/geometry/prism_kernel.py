@@ -17,6 +17,8 @@ from functools import cache
 
 import numpy as np
 
+from ..numba_cache import install
+
 
 def _prism_query(points, vertices, half, q, normal, sd):  # pragma: no cover - compiled
     """Closest surface point ``q``, outward normal and signed distance of every point (P, 3)."""
@@ -82,6 +84,7 @@ def _prism_query(points, vertices, half, q, normal, sd):  # pragma: no cover - c
 def _compiled():
     import numba as nb
 
+    install()  # cached by content (polypus.numba_cache)
     return nb.njit(cache=True, nogil=True, error_model="numpy")(_prism_query)
 
 

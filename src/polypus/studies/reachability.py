@@ -34,6 +34,9 @@ from __future__ import annotations
 import numba as nb
 import numpy as np
 
+from ..numba_cache import install
+
+install()  # the kernels below cached by content (polypus.numba_cache)
 _JIT = dict(cache=True, nogil=True)
 
 

@@ -4,6 +4,13 @@ from __future__ import annotations
 
 import numpy as np
 
+from ...numba_cache import install
+
+# Every kernel module takes its compile options from here, so this runs before
+# any kernel is defined: numba's cache then keys the kernels on the content of
+# this package's sources, not on their path (:mod:`polypus.numba_cache`).
+install()
+
 # Only floating-point contraction (FMA) is allowed: reassociation broke the
 # convergence of a prototype on ~2 % of steps. error_model='numpy' turns a
 # division by zero into inf/nan instead of an exception.

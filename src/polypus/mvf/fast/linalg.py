@@ -141,7 +141,10 @@ def qr_kkt(fac, m, n, K, f, g2, dx, dy):
     """
     Bq, R, beta, vv, et, g, u = fac.Bq, fac.R, fac.beta, fac.vv, fac.et, fac.g, fac.u
     _apply_Winv(f, g, K, vv, et)
-    apply_Q(Bq, beta, m, n, g, True)
+    # The direction computed, not literal: a literal True and False would have
+    # numba compile apply_Q twice, once for each.
+    transpose = m >= 0
+    apply_Q(Bq, beta, m, n, g, transpose)
     # z = R^{-T} g2 (forward substitution), kept in u[:m]
     for i in range(m):
         t = g2[i]
@@ -156,7 +159,7 @@ def qr_kkt(fac, m, n, K, f, g2, dx, dy):
         dy[i] = t / R[i, i]
     for i in range(m, n):
         u[i] = -g[i]
-    apply_Q(Bq, beta, m, n, u, False)
+    apply_Q(Bq, beta, m, n, u, not transpose)
     _apply_Winv(u, dx, K, vv, et)
 
 
