@@ -7,10 +7,11 @@ interior-point method (:mod:`.ipm`). Every accepted answer is certified.
 ``path[t]`` records which one solved step ``t``: ``CONTINUED``, ``WARM``,
 ``IPM`` (-1: presolved).
 
-Numba's cache checks a kernel's own file only, and a driver has the kernels
-it calls compiled into it: after a change to :mod:`.ipm`, :mod:`.warm`,
-:mod:`.continuation` or their helpers, remove the cache
-(``find src -name '*.nb[ic]' -delete``) or the drivers keep the old code.
+A driver has the kernels it calls compiled into it, and numba would check
+a kernel's own file only: :mod:`polypus.numba_cache` files every kernel of
+this package under a digest of all its sources, so that after a change to
+:mod:`.ipm`, :mod:`.warm`, :mod:`.continuation` or their helpers the drivers
+are compiled again rather than loaded with the old code.
 """
 
 from __future__ import annotations

@@ -141,9 +141,9 @@ def qr_kkt(fac, m, n, K, f, g2, dx, dy):
     """
     Bq, R, beta, vv, et, g, u = fac.Bq, fac.R, fac.beta, fac.vv, fac.et, fac.g, fac.u
     _apply_Winv(f, g, K, vv, et)
-    # The direction computed, not literal: a literal True and False would have
-    # numba compile apply_Q twice, once for each.
-    transpose = m >= 0
+    # True, computed rather than literal: a literal True and a literal False
+    # would have numba compile apply_Q twice (LLVM still folds m == m).
+    transpose = m == m
     apply_Q(Bq, beta, m, n, g, transpose)
     # z = R^{-T} g2 (forward substitution), kept in u[:m]
     for i in range(m):

@@ -11,7 +11,8 @@ cannot finish -- a collapsed pivot, an iterate leaving the cone, a vanishing
 step, the iteration limit -- is solved again from the start by the QR kernel
 of :mod:`.ipm`, so every answer still ends with the same optimality or
 infeasibility certificate. (The QR kernel is compiled into
-:func:`solve_cold`: see :mod:`.drivers` on numba's cache.)
+:func:`solve_cold`; :mod:`polypus.numba_cache` compiles it again when
+:mod:`.ipm` changes.)
 """
 
 from __future__ import annotations
