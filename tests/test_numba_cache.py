@@ -9,6 +9,7 @@ import warnings
 from pathlib import Path
 
 import pytest
+from numba.core import caching  # imported before any test sets NUMBA_CACHE_DIR (numba reads it once)
 
 from polypus import numba_cache
 
@@ -55,17 +56,25 @@ def test_kernels_of_the_package_are_filed_by_package_and_digest(monkeypatch, tmp
 def test_the_solver_kernels_use_the_content_keyed_directory():
     from polypus.mvf.fast.drivers import solve_chunk
 
-    assert Path(solve_chunk._cache.cache_path) == numba_cache.kernel_directory(solve_chunk.py_func.__code__.co_filename)
+    # the name: the root is the one of the process's first import, whatever a test sets since
+    expected = numba_cache.kernel_directory(solve_chunk.py_func.__code__.co_filename)
+    assert Path(solve_chunk._cache.cache_path).name == expected.name
 
 
-def test_an_unwritable_root_leaves_the_choice_to_numba(monkeypatch, tmp_path):
-    from numba.core import caching
-
+@pytest.mark.parametrize("variable", ["NUMBA_CACHE_DIR", "HOME"])
+def test_an_unwritable_root_leaves_the_choice_to_numba(monkeypatch, tmp_path, variable):
     (tmp_path / "a-file").write_text("")
-    monkeypatch.setenv("NUMBA_CACHE_DIR", str(tmp_path / "a-file"))  # no directory can be made under it
-    locator = numba_cache._locator_class(caching)
+    monkeypatch.delenv("NUMBA_CACHE_DIR", raising=False)
+    monkeypatch.delenv("XDG_CACHE_HOME", raising=False)
+    monkeypatch.setenv(variable, str(tmp_path / "a-file"))  # no directory can be made under a file
+    numba_cache.install()
     kernel = numba_cache.PACKAGE / "mvf" / "fast" / "warm.py"
-    assert locator.from_function(types.SimpleNamespace(__code__=compile("0", str(kernel), "eval")), str(kernel)) is None
+    func = types.SimpleNamespace(__code__=compile("0", str(kernel), "eval"))
+    ours, *numbas = caching.CacheImpl._locator_classes
+    assert ours.__name__ == "PolypusCacheLocator" and ours.from_function(func, str(kernel)) is None
+    # numba's own locators then decide, as without polypus (here: a writable __pycache__ or none)
+    chosen = [loc for loc in (c.from_function(func, str(kernel)) for c in numbas) if loc is not None]
+    assert chosen and type(chosen[0]) in numbas
 
 
 def test_an_unknown_numba_is_left_as_it_is_and_nothing_is_said():
@@ -79,16 +88,14 @@ def test_an_unknown_numba_is_left_as_it_is_and_nothing_is_said():
     assert odd.CacheImpl._locator_classes == ()
 
 
-def test_install_puts_one_locator_first(monkeypatch):
-    from numba.core import caching
-
+def test_install_puts_one_locator_first():
     classes = list(caching.CacheImpl._locator_classes)
     fake = types.SimpleNamespace(_CacheLocator=caching._CacheLocator,
                                  CacheImpl=types.SimpleNamespace(_locator_classes=classes[1:]))
     assert numba_cache.install(fake) and numba_cache.install(fake)
     names = [c.__name__ for c in fake.CacheImpl._locator_classes]
     assert names[0] == "PolypusCacheLocator" and names.count("PolypusCacheLocator") == 1
-    assert caching.CacheImpl._locator_classes[0].__name__ == "PolypusCacheLocator"  # the real one, at import
+    assert numba_cache.install() and caching.CacheImpl._locator_classes[0].__name__ == "PolypusCacheLocator"
 
 
 def test_prune_keeps_the_recently_used_digests(tmp_path):
