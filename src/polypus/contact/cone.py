@@ -35,6 +35,7 @@ import scipy.sparse as sp
 
 from ..mvf.problem import MVFSolution, classify_contacts, equilibrium_matrix, tangent_basis
 
+from .least_squeeze import least_squeeze_newton
 from .ring import ring_moment_directions
 
 #: Stage 2 value of the vacuum force: the MVF times (1 + UNIQUE_RTOL) plus UNIQUE_ATOL_N.
@@ -305,7 +306,10 @@ def least_squeeze_forces(
     For the paper's model solved by any solver of the registry: the MVF is
     kept, the forces (and the binding-cup flags) are replaced by those of
     stage 2 (see the module notes), so that what is written to CSV and JSON
-    does not depend on the solver's path to the optimum.
+    does not depend on the solver's path to the optimum. Every step is
+    solved at once by the certified dual Newton method of
+    :mod:`.least_squeeze` (about ten times faster than a cone program per
+    step); the steps it does not certify go to Clarabel, one by one.
 
     Parameters
     ----------
@@ -319,24 +323,41 @@ def least_squeeze_forces(
     MVFSolution
         Same ``mvf_N``, ``feasible`` and ``status`` (stage 2 failures noted).
     """
-    import clarabel
-
     wrench = np.atleast_2d(np.asarray(wrench, dtype=float))
     two = build_layout(p_G, n_G, mu, stage2=True)
+    forces = np.concatenate([solution.normal_N[..., None], solution.tangential_N], axis=-1).copy()
+    status = np.asarray(solution.status, dtype=object).copy()
+    steps = np.flatnonzero(solution.feasible & np.isfinite(solution.mvf_N))
+    fv_N = solution.mvf_N[steps] * (1 + UNIQUE_RTOL) + UNIQUE_ATOL_N
+    A_eq = two.A[:6].toarray()
+    E, a0 = A_eq[:, two.force_cols()], A_eq[:, 0]
+    guess = np.nan_to_num(forces[steps].reshape(len(steps), 3 * two.K))
+    f, certified = least_squeeze_newton(E, mu, wrench[steps] - fv_N[:, None] * a0, guess)
+    forces[steps[certified]] = f[certified].reshape(-1, two.K, 3)
+    rest = steps[~certified]
+    if len(rest):
+        forces[rest], status[rest] = _least_squeeze_clarabel(two, wrench[rest], fv_N[~certified], forces[rest], status[rest])
+    return _solution(solution.mvf_N, solution.feasible, forces, mu, status, ring=False)
+
+
+def _least_squeeze_clarabel(two: ConeLayout, wrench: np.ndarray, fv_N: np.ndarray, forces: np.ndarray,
+                            status: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Stage 2 by Clarabel, step by step, at the vacuum forces ``fv_N``; where it fails the given forces are kept."""
+    import clarabel
+
     diag = np.zeros(two.n)
     diag[two.force_cols()] = 1.0
     second = _solver(two, sp.diags(diag).tocsc(), np.zeros(two.n))
     b2 = two.b0.copy()
     ok = (clarabel.SolverStatus.Solved, clarabel.SolverStatus.AlmostSolved)
-    forces = np.concatenate([solution.normal_N[..., None], solution.tangential_N], axis=-1).copy()
-    status = np.asarray(solution.status, dtype=object).copy()
-    for s in np.flatnonzero(solution.feasible & np.isfinite(solution.mvf_N)):
+    forces, status = forces.copy(), status.copy()
+    for s in range(len(wrench)):
         b2[:6] = wrench[s]
-        b2[two.fv_bound_row] = solution.mvf_N[s] * (1 + UNIQUE_RTOL) + UNIQUE_ATOL_N
+        b2[two.fv_bound_row] = fv_N[s]
         second.update(b=b2)
         sol = second.solve()
         if sol.status in ok:
             forces[s] = np.asarray(sol.x)[1:1 + 3 * two.K].reshape(two.K, 3)
         else:
             status[s] = f"{status[s]}; least-squeeze stage: {sol.status} (solver's forces kept)"
-    return _solution(solution.mvf_N, solution.feasible, forces, mu, status, ring=False)
+    return forces, status
