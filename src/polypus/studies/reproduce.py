@@ -243,7 +243,7 @@ def write_outputs(results: dict[str, ScenarioResult], rows: list[ComparisonRow],
     (:func:`contact_comparison`'s) go into the report's section on the contact models.
     """
     from ..viz.plotting import plot_mvf  # matplotlib: only when figures are written
-    from ..viz.report import reproduce_report
+    from ..viz.pages import reproduce_report
 
     out = Path(out_dir)
     written = [write_json({"scenarios": {n: r.summary() for n, r in results.items()},

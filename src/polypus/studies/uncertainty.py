@@ -42,7 +42,6 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.optimize import minimize
 
 from ..defaults import DEFAULT_SOLVER, MM
 from ..exceptions import InputError
@@ -308,6 +307,8 @@ def worst_case(
 
 def _refine(inputs, mu, mass, delta, peak, box, free, solver, dt_s, budget, grasp):
     """Bounded Nelder-Mead on the free offset axes, maximising the peak from ``delta``."""
+    from scipy.optimize import minimize  # scipy.optimize: a third of a second that only this search needs
+
     count = [0]
     best = [delta.copy(), peak]
 

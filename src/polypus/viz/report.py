@@ -1,54 +1,33 @@
-"""Self-contained HTML reports: figures embedded as base64 PNG, plain tables.
+"""The HTML report of a sweep's results (``polypus report results.parquet``), from its DataFrame.
 
-The page needs no other file and no network, so it can be mailed. Two
-reports: of a sweep's results (``polypus report results.parquet``) and of the
-paper reproduction (``polypus reproduce``).
+The page and its pieces, and the report of ``polypus reproduce`` (re-exported
+here), are :mod:`.pages`, which needs no pandas.
 """
 
 from __future__ import annotations
 
-import base64
 import html
 import itertools
-from datetime import datetime, timezone
 from pathlib import Path
-from typing import Iterable, Sequence
+from typing import Sequence
 
 import numpy as np
 import pandas as pd
 
 from ..exceptions import InputError
-from ..files.atomic import atomic_path
 from ..studies.sweep import OUTPUT_COLUMNS
+from .pages import figure_html, page_html, reproduce_report, write_html  # noqa: F401 - reproduce_report: re-exported
 from .plotting import mvf_curves_png, ranking_png, sweep_heatmap_png, sweep_lines_png
 
 #: Most lines drawn in one line plot, and most rows in the full results table.
 MAX_LINES = 6
 MAX_TABLE_ROWS = 500
 
-_CSS = """
-body{font-family:system-ui,-apple-system,Segoe UI,Roboto,sans-serif;margin:2em auto;max-width:1100px;
-color:#222;padding:0 1em}
-h1{font-size:1.6em}h2{font-size:1.25em;border-bottom:1px solid #ddd;padding-bottom:.2em;margin-top:1.6em}
-table{border-collapse:collapse;font-size:.85em;margin:.6em 0}
-th,td{border:1px solid #ccc;padding:.2em .5em;text-align:right}th{background:#f3f3f3}
-td:first-child,th:first-child{text-align:left}
-figure{display:inline-block;width:47%;margin:.5em;vertical-align:top}figcaption{font-size:.85em;color:#555}
-img{max-width:100%;border:1px solid #eee}.muted{color:#666;font-size:.9em}
-"""
 
 
 # ---------------------------------------------------------------------------
 # HTML pieces
 # ---------------------------------------------------------------------------
-
-
-def figure_html(png: bytes, caption: str) -> str:
-    """An ``<img>`` with the PNG embedded as a data URI, and its caption."""
-    data = base64.b64encode(png).decode("ascii")
-    cap = html.escape(caption)
-    return (f'<figure><img src="data:image/png;base64,{data}" alt="{cap}">'
-            f"<figcaption>{cap}</figcaption></figure>")
 
 
 def table_html(df: pd.DataFrame, float_format: str = "{:.4g}") -> str:
@@ -60,24 +39,6 @@ def table_html(df: pd.DataFrame, float_format: str = "{:.4g}") -> str:
 
     return df.to_html(index=False, escape=True, border=0, na_rep="-",
                       formatters={c: fmt for c in df.columns})
-
-
-def page_html(title: str, sections: Iterable[tuple[str, str]], subtitle: str = "") -> str:
-    """A whole page from ``(heading, body html)`` sections."""
-    stamp = datetime.now(timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
-    body = "\n".join(f"<h2>{html.escape(h)}</h2>\n{b}" for h, b in sections)
-    sub = f"<p class='muted'>{html.escape(subtitle)}</p>" if subtitle else ""
-    return (f"<!DOCTYPE html>\n<html lang='en'><head><meta charset='utf-8'>"
-            f"<title>{html.escape(title)}</title><style>{_CSS}</style></head><body>"
-            f"<h1>{html.escape(title)}</h1>{sub}<p class='muted'>written by polypus, {stamp}</p>\n"
-            f"{body}\n</body></html>\n")
-
-
-def write_html(text: str, path: str | Path) -> Path:
-    """Write the page atomically."""
-    with atomic_path(path) as tmp:
-        tmp.write_text(text, encoding="utf-8")
-    return Path(path)
 
 
 # ---------------------------------------------------------------------------
@@ -239,46 +200,3 @@ def sweep_report(results: str | Path, path: str | Path, title: str | None = None
         raise InputError(f"{results}: not a sweep results table (missing columns: {', '.join(sorted(missing))})")
     title = title or f"polypus sweep: {Path(results).name}"
     return write_html(page_html(title, sweep_sections(df), subtitle=str(results)), path)
-
-
-# ---------------------------------------------------------------------------
-# Reproduce report
-# ---------------------------------------------------------------------------
-
-
-def reproduce_report(results: dict, rows: Sequence, figures: Sequence[tuple[str, Path]],
-                     path: str | Path, contact_figures: Sequence[tuple[str, Path]] = (),
-                     contact_words: Sequence[str] = ()) -> Path:
-    """Write the HTML report of ``polypus reproduce``.
-
-    Parameters
-    ----------
-    results : dict of str to ScenarioResult
-    rows : sequence of ComparisonRow
-        What :func:`polypus.reproduce.run_paper_scenarios` returns.
-    figures : sequence of (caption, PNG path)
-        The figures already written by :func:`polypus.reproduce.write_outputs`.
-    path : path
-        HTML file to write (atomically).
-    contact_figures, contact_words : sequences
-        ``reproduce --compare-contact``: each validation case's MVF under every contact model
-        (PNG paths with captions) and what each model changes in the paper's conclusions.
-    """
-    table = pd.DataFrame([r.as_dict() for r in rows])
-    if len(table):
-        table["relative_difference"] = table["relative_difference"].map(
-            lambda v: "-" if v is None or pd.isna(v) else f"{100 * v:+.2f} %")
-    summary = pd.DataFrame([r.summary() for r in results.values()])
-    if len(summary):
-        summary = summary[["scenario", "feasible", "peak_mvf_N", "peak_time_s", "peak_theta_deg",
-                           "final_mvf_N", "steps"]]
-    figs = [figure_html(Path(png).read_bytes(), caption) for caption, png in figures]
-    sections = [("polypus against the paper", table_html(table)),
-                ("Figures", "\n".join(figs) or "<p>no paper figure among these scenarios</p>"),
-                ("Scenarios", table_html(summary))]
-    if contact_figures or contact_words:
-        words = "".join(f"<li>{html.escape(w)}</li>" for w in contact_words)
-        sections.append(("Contact models: the band between them, and the simulated onset",
-                         (f"<ul>{words}</ul>" if words else "")
-                         + "\n".join(figure_html(Path(png).read_bytes(), c) for c, png in contact_figures)))
-    return write_html(page_html("polypus: reproduction of the paper", sections), path)
