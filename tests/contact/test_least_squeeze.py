@@ -11,7 +11,7 @@ from polypus.contact import least_squeeze_forces, solve_rigid
 from polypus.contact.cone import UNIQUE_ATOL_N, UNIQUE_RTOL, _least_squeeze_clarabel, build_layout
 from polypus.contact.least_squeeze import (KKT_RTOL, kkt_residuals, least_squeeze_newton, project_cones,
                                           projection_jacobian, solve_spd)
-from polypus.mvf import solve_mvf
+from polypus.mvf import equilibrium_matrix, solve_mvf
 from polypus.pipeline import prepare
 from polypus.scenario.files import load_scenario
 
@@ -178,3 +178,12 @@ def test_kkt_residuals_flag_a_wrong_point():
     assert cert[0]
     lam = np.linalg.lstsq(E.T, f[0], rcond=None)[0][None]  # a multiplier that is not the one: z = 0
     assert kkt_residuals(E, 0.8, c, f * 1.01, lam)[0] > 1e-6
+
+
+def test_the_newton_rows_are_the_stage_two_rows():
+    """least_squeeze_forces takes the equilibrium rows from equilibrium_matrix, not from the cone layout."""
+    p, n = _random_grasp(5, 7)
+    E, a0 = _equality(p, n, 0.7)
+    A = equilibrium_matrix(p, n)
+    np.testing.assert_array_equal(A[:, 1:], E)
+    np.testing.assert_array_equal(A[:, 0], a0)

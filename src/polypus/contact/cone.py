@@ -31,7 +31,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-import scipy.sparse as sp
 
 from ..mvf.problem import MVFSolution, classify_contacts, equilibrium_matrix, tangent_basis
 
@@ -68,7 +67,7 @@ class ConeLayout:
     K: int
     block: int
     n: int
-    A: sp.csc_matrix
+    A: "scipy.sparse.csc_matrix"
     b0: np.ndarray
     cones: tuple
     fv_bound_row: int
@@ -91,6 +90,8 @@ def build_layout(
     stage2: bool = False,
 ) -> ConeLayout:
     """Conic data of the rigid or compliant program (see the module notes)."""
+    import scipy.sparse as sp  # scipy.sparse: for Clarabel only (the least-squeeze stage's Newton needs none)
+
     p_G, n_G = np.atleast_2d(p_G).astype(float), np.atleast_2d(n_G).astype(float)
     K = len(p_G)
     ring = ring_radius_m is not None
@@ -168,7 +169,7 @@ def _clarabel_cones(layout: ConeLayout) -> list:
     return [kinds[kind](size) for kind, size in layout.cones]
 
 
-def _solver(layout: ConeLayout, P: sp.csc_matrix, q: np.ndarray):
+def _solver(layout: ConeLayout, P, q: np.ndarray):
     import clarabel
 
     settings = clarabel.DefaultSettings()
@@ -218,6 +219,7 @@ def solve_cone(
         says so).
     """
     import clarabel
+    import scipy.sparse as sp
 
     wrench = np.atleast_2d(np.asarray(wrench, dtype=float))
     S = len(wrench)
@@ -324,18 +326,18 @@ def least_squeeze_forces(
         Same ``mvf_N``, ``feasible`` and ``status`` (stage 2 failures noted).
     """
     wrench = np.atleast_2d(np.asarray(wrench, dtype=float))
-    two = build_layout(p_G, n_G, mu, stage2=True)
     forces = np.concatenate([solution.normal_N[..., None], solution.tangential_N], axis=-1).copy()
     status = np.asarray(solution.status, dtype=object).copy()
     steps = np.flatnonzero(solution.feasible & np.isfinite(solution.mvf_N))
     fv_N = solution.mvf_N[steps] * (1 + UNIQUE_RTOL) + UNIQUE_ATOL_N
-    A_eq = two.A[:6].toarray()
-    E, a0 = A_eq[:, two.force_cols()], A_eq[:, 0]
-    guess = np.nan_to_num(forces[steps].reshape(len(steps), 3 * two.K))
-    f, certified = least_squeeze_newton(E, mu, wrench[steps] - fv_N[:, None] * a0, guess)
-    forces[steps[certified]] = f[certified].reshape(-1, two.K, 3)
+    A_eq = equilibrium_matrix(p_G, n_G)  # the equilibrium rows of build_layout(..., stage2=True)
+    K = A_eq.shape[1] // 3
+    guess = np.nan_to_num(forces[steps].reshape(len(steps), 3 * K))
+    f, certified = least_squeeze_newton(A_eq[:, 1:], mu, wrench[steps] - fv_N[:, None] * A_eq[:, 0], guess)
+    forces[steps[certified]] = f[certified].reshape(-1, K, 3)
     rest = steps[~certified]
     if len(rest):
+        two = build_layout(p_G, n_G, mu, stage2=True)
         forces[rest], status[rest] = _least_squeeze_clarabel(two, wrench[rest], fv_N[~certified], forces[rest], status[rest])
     return _solution(solution.mvf_N, solution.feasible, forces, mu, status, ring=False)
 
@@ -344,6 +346,7 @@ def _least_squeeze_clarabel(two: ConeLayout, wrench: np.ndarray, fv_N: np.ndarra
                             status: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Stage 2 by Clarabel, step by step, at the vacuum forces ``fv_N``; where it fails the given forces are kept."""
     import clarabel
+    import scipy.sparse as sp
 
     diag = np.zeros(two.n)
     diag[two.force_cols()] = 1.0

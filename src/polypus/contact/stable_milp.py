@@ -44,7 +44,6 @@ import sys
 import warnings
 
 import numpy as np
-import scipy.sparse as sp
 
 from ..mvf.problem import tangent_basis
 from .elastic import point_maps
@@ -237,6 +236,7 @@ class EscapeProgram:
         if mode is not None:
             lb[self.i_z:] = ub[self.i_z:] = mode
             integrality = np.zeros(self.n)
+        import scipy.sparse as sp
         from scipy.optimize import Bounds, LinearConstraint, milp  # scipy.optimize: 0.25 s to import, only here
 
         options = {"node_limit": MILP_NODE_LIMIT, "time_limit": MILP_TIME_LIMIT_S, "mip_rel_gap": MILP_REL_GAP}
