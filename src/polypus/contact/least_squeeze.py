@@ -119,7 +119,8 @@ class _Dual:
         self.E, self.mu = E, float(mu)
         self.K = E.shape[1] // 3
         Ek = E.reshape(6, self.K, 3)
-        self.EkT = Ek.transpose(1, 2, 0).copy()  # (K, 3, 6): the cup's columns as rows
+        # (3, 6, 2K, 1): component a of cup k's columns, twice (for W and for Q), broadcast over the steps
+        self.E_twice = np.concatenate([Ek, Ek], axis=1).transpose(2, 0, 1)[..., None].copy()
         self.G = np.einsum("ika,jka->kij", Ek, Ek)  # E_k E_k^T: a cup inside its cone
 
     def evaluate(self, lam: np.ndarray, c: np.ndarray):
@@ -136,9 +137,10 @@ class _Dual:
         """``(E J E^T + eps I)^-1 g``, ``eps`` a hair of the trace (``E J E^T`` may be singular)."""
         n = len(g)
         inside, W, Q = projection_jacobian(v.reshape(n, self.K, 3), self.mu)
-        UV = np.concatenate([W, Q], axis=1)  # (n, 2K, 3) -> E_k W_k, E_k Q_k: (n, 2K, 6)
-        EkT = np.concatenate([self.EkT, self.EkT])
-        UV = UV[..., 0, None] * EkT[:, 0] + UV[..., 1, None] * EkT[:, 1] + UV[..., 2, None] * EkT[:, 2]
+        # E_k W_k and E_k Q_k, (6, 2K, n): the steps on the last axis keep numpy's inner loops long.
+        R = np.concatenate([W, Q], axis=1).transpose(2, 1, 0)
+        UV = self.E_twice[0] * R[0] + self.E_twice[1] * R[1] + self.E_twice[2] * R[2]
+        UV = UV.transpose(2, 1, 0)  # (n, 2K, 6)
         H = np.einsum("sk,kij->sij", inside, self.G) + np.matmul(UV.transpose(0, 2, 1), UV)
         trace = np.einsum("sii->s", H)
         eps = (1e-8 * np.minimum(np.abs(g).max(axis=1), 1.0) + 1e-14) * (1.0 + trace)
