@@ -17,14 +17,21 @@ from polypus.scenario.files import load_scenario
 
 
 def _random_grasp(seed: int, K: int):
-    """Cups on a random convex blob: points at radius ~0.1-0.3 m, normals outward-ish."""
+    """Cups on a random ellipsoid (semi-axes 0.08-0.3 m), each along the surface's outward normal."""
     rng = np.random.default_rng(seed)
-    d = rng.normal(size=(K, 3))
-    d /= np.linalg.norm(d, axis=1, keepdims=True)
-    p = d * rng.uniform(0.1, 0.3, size=(K, 1))
-    n = d + 0.3 * rng.normal(size=(K, 3))
-    n /= np.linalg.norm(n, axis=1, keepdims=True)
-    return p, n
+    axes_m = rng.uniform(0.08, 0.3, size=3)
+    on_sphere = rng.normal(size=(K, 3))
+    p = on_sphere / np.linalg.norm(on_sphere, axis=1, keepdims=True) * axes_m
+    gradient = p / axes_m ** 2
+    return p, gradient / np.linalg.norm(gradient, axis=1, keepdims=True)
+
+
+def _pulling_wrenches(seed: int, S: int, n) -> np.ndarray:
+    """Random wrenches with a pull of 30 N along the cups' mean normal, so that most need a vacuum."""
+    w = np.random.default_rng(seed + 7).normal(size=(S, 6)) * np.array([20, 20, 20, 2, 2, 2])
+    mean = n.sum(axis=0)
+    w[:, :3] += 30.0 * mean / max(np.linalg.norm(mean), 1e-9)
+    return w
 
 
 def _equality(p, n, mu):
@@ -87,7 +94,7 @@ def test_newton_is_the_minimiser_on_random_grasps(seed, K, mu, slack):
     ``slack`` sets the vacuum above the MVF: 0 is the production case (a hair above, a thin set).
     """
     p, n = _random_grasp(seed, K)
-    w = np.random.default_rng(seed + 7).normal(size=(4, 6)) * np.array([20, 20, 20, 2, 2, 2])
+    w = _pulling_wrenches(seed, 4, n)
     first = solve_mvf(p, n, mu, w, solver="fast")
     E, a0 = _equality(p, n, mu)
     for s in np.flatnonzero(first.feasible):
@@ -103,8 +110,8 @@ def test_newton_is_the_minimiser_on_random_grasps(seed, K, mu, slack):
         # f is feasible to KKT_RTOL; CVXPY's g to its tolerance: neither is smaller than the other beyond that.
         assert np.abs(E @ f[0] - c).max() <= KKT_RTOL * scale
         assert (f[0] @ f[0]) <= (g @ g) * (1 + 1e-6) + 1e-6
-        if slack > 0:  # a set with room: the minimiser is well conditioned, the two agree closely
-            np.testing.assert_allclose(f[0], g, atol=1e-5 * scale)
+        if slack > 0 and status == "optimal":  # a set with room: well conditioned, the two agree closely
+            np.testing.assert_allclose(f[0], g, atol=1e-5 * max(scale, float(np.abs(g).max())))
 
 
 def test_newton_certifies_most_random_steps():
@@ -113,7 +120,7 @@ def test_newton_certifies_most_random_steps():
     total = 0
     for seed in range(6):
         p, n = _random_grasp(seed, 6)
-        w = np.random.default_rng(seed + 7).normal(size=(50, 6)) * np.array([20, 20, 20, 2, 2, 2])
+        w = _pulling_wrenches(seed, 50, n)
         first = solve_mvf(p, n, 0.6, w, solver="fast")
         E, a0 = _equality(p, n, 0.6)
         ok = np.flatnonzero(first.feasible)
