@@ -8,7 +8,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from polypus.contact import least_squeeze_forces, solve_rigid
-from polypus.contact.cone import UNIQUE_ATOL_N, UNIQUE_RTOL, _least_squeeze_clarabel, build_layout
+from polypus.contact.cone import UNIQUE_ATOL_N, UNIQUE_RTOL, least_squeeze_clarabel, build_layout
 from polypus.contact.least_squeeze import (KKT_RTOL, kkt_residuals, least_squeeze_newton, project_cones,
                                           projection_jacobian, solve_spd)
 from polypus.mvf import equilibrium_matrix, solve_mvf
@@ -151,7 +151,7 @@ def test_agrees_with_the_clarabel_stage_on_a_paper_trajectory():
     two = build_layout(p, n, mu, stage2=True)
     ok = np.flatnonzero(first.feasible)
     fv = first.mvf_N[ok] * (1 + UNIQUE_RTOL) + UNIQUE_ATOL_N
-    old, old_status = _least_squeeze_clarabel(two, w[ok], fv, _stacked(first)[ok], first.status[ok].astype(object))
+    old, old_status = least_squeeze_clarabel(two, w[ok], fv, _stacked(first)[ok], first.status[ok].astype(object))
     np.testing.assert_array_equal(new.status[ok], old_status.astype(str))
     np.testing.assert_allclose(_stacked(new)[ok], old, atol=2e-4)
     np.testing.assert_array_equal(new.mvf_N, first.mvf_N)

@@ -338,11 +338,12 @@ def least_squeeze_forces(
     rest = steps[~certified]
     if len(rest):
         two = build_layout(p_G, n_G, mu, stage2=True)
-        forces[rest], status[rest] = _least_squeeze_clarabel(two, wrench[rest], fv_N[~certified], forces[rest], status[rest])
+        forces[rest], status[rest] = least_squeeze_clarabel(two, wrench[rest], fv_N[~certified], forces[rest],
+                                                            status[rest])
     return _solution(solution.mvf_N, solution.feasible, forces, mu, status, ring=False)
 
 
-def _least_squeeze_clarabel(two: ConeLayout, wrench: np.ndarray, fv_N: np.ndarray, forces: np.ndarray,
+def least_squeeze_clarabel(two: ConeLayout, wrench: np.ndarray, fv_N: np.ndarray, forces: np.ndarray,
                             status: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Stage 2 by Clarabel, step by step, at the vacuum forces ``fv_N``; where it fails the given forces are kept."""
     import clarabel

@@ -131,7 +131,8 @@ class _Dual:
         """
         v = np.einsum("si,ij->sj", lam, self.E)
         f = project_cones(v.reshape(len(lam), self.K, 3), self.mu).reshape(len(lam), 3 * self.K)
-        return v, f, c - np.einsum("sj,ij->si", f, self.E), np.einsum("si,si->s", lam, c) - 0.5 * np.einsum("si,si->s", f, f)
+        phi = np.einsum("si,si->s", lam, c) - 0.5 * np.einsum("si,si->s", f, f)
+        return v, f, c - np.einsum("sj,ij->si", f, self.E), phi
 
     def newton_direction(self, v: np.ndarray, g: np.ndarray) -> np.ndarray:
         """``(E J E^T + eps I)^-1 g``, ``eps`` a hair of the trace (``E J E^T`` may be singular)."""
