@@ -47,9 +47,9 @@ def case(name: str, repeat: int) -> dict:
     p, n, mu, w = g.active_p_G, g.active_n_G, prepared.mu, prepared.wrench
     first = solve_mvf(p, n, mu, w, solver="fast")
     best_mvf = float("inf")
-    for _ in range(repeat):
+    for k in range(repeat):  # the wrench a hair off, so that the solver's cache of recent answers does not answer
         t0 = time.perf_counter()
-        solve_mvf(p, n, mu, w, solver="fast")
+        solve_mvf(p, n, mu, w * (1 + 1e-12 * (k + 1)), solver="fast")
         best_mvf = min(best_mvf, time.perf_counter() - t0)
     ok = np.flatnonzero(first.feasible & np.isfinite(first.mvf_N))
     fv = first.mvf_N[ok] * (1 + UNIQUE_RTOL) + UNIQUE_ATOL_N

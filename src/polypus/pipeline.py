@@ -246,9 +246,10 @@ def solve_prepared(
         Paper's model: replace the solver's contact forces by the least-squeeze
         set at the MVF (:func:`polypus.contact.least_squeeze_forces`); the other
         models report theirs already. It costs a second, smaller program per step
-        (solved for every step at once by a certified Newton method, about half
-        the fast solver's MVF time), so it is off unless forces are written out
-        (``polypus solve --json / --out``, ``reproduce``); the MVF never depends on it.
+        (every step at once by a certified Newton method: tens of microseconds a
+        step, far more than the fast solver's warm MVF), so it is off unless
+        forces are written out (``polypus solve --json / --out``, ``reproduce``);
+        the MVF never depends on it.
 
     Raises
     ------
