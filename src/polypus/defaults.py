@@ -41,6 +41,12 @@ SIZING_CONTACT_MODEL = "stable"
 #: normal force or at its friction limit.
 BINDING_RTOL = 1e-5
 
+#: Relative tolerance (of the peak MVF) within which two steps' MVFs count as the same peak: the
+#: reported peak time is the first such step's, so a curve with two equal peaks (a symmetric grasp)
+#: or a flat top reports the same time whichever solver's last digits made one a hair higher. Well
+#: above the solvers' disagreement (1e-6 of max(1 N, MVF) at most, typically 1e-8).
+PEAK_TIE_RTOL = 1e-6
+
 #: Most time steps a trajectory may be sampled on (about 0.8 kB each in the solver):
 #: beyond it a run is refused before any work, naming dt_s and the motion's length.
 MAX_STEPS = 10_000_000

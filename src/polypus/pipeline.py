@@ -21,7 +21,7 @@ from .geometry.bodies import Body
 from .gripper.closure import Grasp
 from .gripper.model import Gripper
 from .motion.kinematics import Kinematics
-from .mvf.problem import MVFSolution, conditioning, required_wrench
+from .mvf.problem import MVFSolution, conditioning, peak_step, required_wrench
 from .mvf.registry import check_mu, resolve_solver, solve_mvf
 from .scenario.build import build_body, build_contact, build_grasp, build_gripper, build_kinematics
 from .scenario.schema import Scenario
@@ -154,11 +154,12 @@ class ScenarioResult:
 
     @property
     def peak_index(self) -> int:
-        return int(np.argmax(self.solution.mvf_N))
+        """The peak's step: the first within :data:`~polypus.defaults.PEAK_TIE_RTOL` of the largest MVF."""
+        return peak_step(self.solution.mvf_N)
 
     @property
     def peak_mvf_N(self) -> float:
-        return float(self.solution.mvf_N[self.peak_index])
+        return float(np.max(self.solution.mvf_N))
 
     @property
     def peak_time_s(self) -> float:

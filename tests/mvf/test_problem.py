@@ -6,8 +6,10 @@ from hypothesis import given, settings, strategies as st
 from scipy.spatial.transform import Rotation
 
 from polypus.exceptions import CannotHoldError
+from polypus.defaults import PEAK_TIE_RTOL
 from polypus.mvf import (
     equilibrium_matrix,
+    peak_step,
     required_wrench,
     solve_mvf,
     tangent_basis,
@@ -150,3 +152,21 @@ def test_mvf_invariant_under_rotation_of_the_scene_and_renumbering(seed):
         assert other.feasible[0] == base.feasible[0]
         if base.feasible[0]:
             assert other.mvf_N[0] == pytest.approx(base.mvf_N[0], rel=1e-5, abs=1e-6)
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.lists(st.floats(0.0, 100.0), min_size=1, max_size=40), st.integers(0, 39), st.floats(0.0, 0.9))
+def test_peak_step_is_the_first_step_within_the_tie_tolerance(values, copy_at, nudge):
+    mvf = np.array(values)
+    top = int(np.argmax(mvf))
+    # a second peak, lower or higher by a fraction of the tolerance (a solver's last digits)
+    mvf = np.insert(mvf, min(copy_at, len(mvf)), mvf[top] * (1 + (nudge - 0.45) * PEAK_TIE_RTOL))
+    k = peak_step(mvf)
+    assert mvf[k] >= mvf.max() * (1 - PEAK_TIE_RTOL)
+    assert np.all(mvf[:k] < mvf.max() * (1 - PEAK_TIE_RTOL))
+
+
+def test_peak_step_of_a_step_that_cannot_hold_is_its_first_occurrence():
+    assert peak_step(np.array([1.0, np.inf, 2.0, np.inf])) == 1
+    assert peak_step(np.array([3.0, 3.0 * (1 + 1e-9), 1.0])) == 0
+    assert peak_step(np.array([3.0, 3.0 * (1 + 1e-5), 1.0])) == 1

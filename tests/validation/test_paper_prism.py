@@ -80,6 +80,17 @@ def test_the_peaks_happen_in_the_turn(solved):
         assert path.segment_names()[seg] == "B->C"
 
 
+def test_a_symmetric_grasp_reports_one_peak_time_whichever_solver(solved):
+    # Locations 1 and 3 have two equal peaks in the turn (the path is symmetric about its middle);
+    # the reported time must not depend on which solver's last digits make one a hair higher.
+    for name in LOCATIONS[0], LOCATIONS[2]:
+        mvf = solved[name].solution.mvf_N
+        second = mvf[solved[name].kinematics.t_s > 1.4].max()
+        assert second == pytest.approx(mvf.max(), rel=1e-6), name  # the tie this test is about
+        times = {solve_scenario(load_scenario(name), solver=s).peak_time_s for s in ("fast", "clarabel")}
+        assert times == {solved[name].peak_time_s}, name
+
+
 def test_two_straight_fingers_are_reported_unable_to_hold():
     data, _ = read_scenario_toml(LOCATIONS[0])
     data["gripper"]["fingers"] = 2

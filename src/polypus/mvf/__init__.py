@@ -5,9 +5,9 @@
 * :mod:`~polypus.mvf.reference`, :mod:`~polypus.mvf.clarabel`, :mod:`~polypus.mvf.fast` -- the backends.
 """
 
-from .problem import (MVFSolution, classify_contacts, conditioning, equilibrium_matrix, required_wrench,
-                      tangent_basis)
+from .problem import (MVFSolution, classify_contacts, conditioning, equilibrium_matrix, peak_step,
+                      required_wrench, tangent_basis)
 from .registry import SOLVER_NAMES, check_mu, resolve_solver, solve_mvf, solve_mvf_many
 
 __all__ = ["MVFSolution", "SOLVER_NAMES", "check_mu", "classify_contacts", "conditioning", "equilibrium_matrix",
-           "required_wrench", "resolve_solver", "solve_mvf", "solve_mvf_many", "tangent_basis"]
+           "peak_step", "required_wrench", "resolve_solver", "solve_mvf", "solve_mvf_many", "tangent_basis"]

@@ -27,7 +27,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..defaults import BINDING_RTOL
+from ..defaults import BINDING_RTOL, PEAK_TIE_RTOL
 from ..geometry.rotations import cross3
 from .recent import Recent, array_key
 
@@ -70,6 +70,21 @@ def required_wrench(
     I_omega = omega_G @ inertia_G.T
     moment = alpha_G @ inertia_G.T + cross3(omega_G, I_omega)
     return np.hstack([force, moment])
+
+
+def peak_step(mvf_N: np.ndarray, rtol: float = PEAK_TIE_RTOL) -> int:
+    """Index of the peak MVF: the first step within ``rtol`` (relative) of the largest.
+
+    ``np.argmax`` alone picks between two equal peaks by the solver's last
+    digits. A non-finite largest value (a step that cannot hold) is its own
+    first occurrence, as with ``np.argmax``.
+    """
+    mvf_N = np.asarray(mvf_N)
+    top = int(np.argmax(mvf_N))
+    peak = mvf_N[top]
+    if not np.isfinite(peak):
+        return top
+    return int(np.argmax(mvf_N >= peak - rtol * abs(peak)))
 
 
 def row_norms(x: np.ndarray) -> np.ndarray:

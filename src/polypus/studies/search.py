@@ -59,7 +59,7 @@ from ..exceptions import InputError
 from ..geometry.surface import Surface, resolve_faces, surface_of
 from ..gripper.closure import ClosureSettings, Grasp, close_fingers_many, palm_poses_on_surface
 from ..gripper.model import Gripper
-from ..mvf.problem import equilibrium_matrix
+from ..mvf.problem import equilibrium_matrix, peak_step
 from ..mvf.registry import resolve_solver, solve_mvf_many
 from ..pipeline import prepare
 from ..scenario.build import build_contact, closure_settings, path_from_spec, standoff_m, with_contact_model
@@ -183,12 +183,12 @@ def _solve(problem: _Problem, candidates: list[Candidate], steps: np.ndarray, re
     out = list(candidates)
     for i, g, sol in zip(todo, grasps, solutions):
         if sol.feasible.all():
-            s = int(np.argmax(sol.mvf_N))
+            s, peak_N = peak_step(sol.mvf_N), float(np.max(sol.mvf_N))
             prev = out[i]
-            if resolution in ("screen", "model-screen") and prev.feasible and prev.peak_mvf_N > sol.mvf_N[s]:
+            if resolution in ("screen", "model-screen") and prev.feasible and prev.peak_mvf_N > peak_N:
                 out[i] = replace(prev, resolution=resolution)  # a subset of samples: keep the higher bound
             else:
-                out[i] = replace(prev, feasible=True, peak_mvf_N=float(sol.mvf_N[s]), peak_time_s=float(t[s]),
+                out[i] = replace(prev, feasible=True, peak_mvf_N=peak_N, peak_time_s=float(t[s]),
                                  peak_where=problem.where[steps[s]], reason="ok", resolution=resolution)
             continue
         s = int(np.flatnonzero(~sol.feasible)[0])
