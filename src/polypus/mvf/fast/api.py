@@ -105,11 +105,10 @@ def run_kernels(batch: _Batch, threads: int, warm: bool = True, lockstep: bool =
     otherwise every step cold, with the lock-step kernel (``lockstep``, the
     default) or the QR kernel alone (for comparison).
     """
-    N, n = len(batch.geo), 1 + 3 * batch.K
-    out = Results(np.full((N, n), np.nan), np.full((N, 6), np.nan), batch.pre_status.copy(),
-                  np.zeros(N, dtype=np.int64), np.full(N, -1, dtype=np.int64))
+    cold = not warm and lockstep
+    out = _results(batch, every_step_stored=not cold)
     steps = _steps(batch)
-    if not warm and lockstep:
+    if cold:
         _run_cold(batch, steps, threads, out)
         return tuple(out)
     bounds = _chunk_bounds(batch.geo, threads)
@@ -121,6 +120,23 @@ def run_kernels(batch: _Batch, threads: int, warm: bool = True, lockstep: bool =
     # without a second, parallel=True compilation of the drivers.
     run_all(run, range(len(bounds) - 1))
     return tuple(out)
+
+
+def _results(batch: _Batch, every_step_stored: bool) -> Results:
+    """The kernels' output arrays: status the presolve's, X and Y NaN where no kernel stores a solution.
+
+    ``every_step_stored``: the driver (:func:`.drivers.solve_chunk`) stores ``X[t]`` and ``Y[t]`` of every
+    step it solves, so only the presolved steps' rows are filled here (not all N of them, a few MB).
+    """
+    N, n = len(batch.geo), 1 + 3 * batch.K
+    if every_step_stored:
+        X, Y = np.empty((N, n)), np.empty((N, 6))
+        presolved = np.flatnonzero(batch.pre_status >= 0)
+        X[presolved] = np.nan
+        Y[presolved] = np.nan
+    else:
+        X, Y = np.full((N, n), np.nan), np.full((N, 6), np.nan)
+    return Results(X, Y, batch.pre_status.copy(), np.zeros(N, dtype=np.int64), np.full(N, -1, dtype=np.int64))
 
 
 def _run_cold(batch: _Batch, steps: Steps, threads: int, out: Results) -> None:
@@ -144,7 +160,7 @@ def _to_solutions(batch: _Batch, X: np.ndarray, status: np.ndarray, wrenches: li
     """Undo the scalings of every step at once, split by grasp; re-solve the rare failed steps with Clarabel."""
     geoms = batch.geoms
     mu = np.array([g.mu for g in geoms])[batch.geo]
-    names = STATUS_NAMES[status]
+    names = np.take(STATUS_NAMES, status)  # one gather (fancy indexing of strings is slower)
     # Unscaling and contact flags: one compiled loop, bit for bit the NumPy expressions of classify_contacts.
     mvf, feasible, normal, tangential, at_limit, at_zero = unscale_forces(
         np.ascontiguousarray(X), status, batch.bnorm, mu, BINDING_RTOL)

@@ -70,7 +70,16 @@ def reduce_geometry(p_G: np.ndarray, n_G: np.ndarray, mu: float) -> ReducedGeome
     """
     p_G = np.atleast_2d(np.asarray(p_G, dtype=float))
     n_G = np.atleast_2d(np.asarray(n_G, dtype=float))
-    A_full = equilibrium_matrix(p_G, n_G)
+    return reduce_with_friction(p_G, n_G, equilibrium_matrix(p_G, n_G), mu)
+
+
+def reduce_with_friction(p_G: np.ndarray, n_G: np.ndarray, A_grasp: np.ndarray, mu: float) -> ReducedGeometry:
+    """The µ-dependent part of :func:`reduce_geometry`, from the grasp's equilibrium matrix ``A_grasp``.
+
+    ``A_grasp`` (6, 1 + 3K) is :func:`polypus.mvf.problem.equilibrium_matrix` of ``p_G, n_G``; it is
+    not changed (the friction is folded into a copy), so one grasp's matrix serves every µ.
+    """
+    A_full = A_grasp.copy()
     K = (A_full.shape[1] - 1) // 3
     # Substituting y_k = mu Fn_k turns every friction cone into the standard
     # Lorentz cone ||t_k|| <= y_k.
@@ -126,17 +135,24 @@ def reduce_geometry_many(p_G: np.ndarray, n_G: np.ndarray, mu) -> list[ReducedGe
     mus = np.asarray(mu, dtype=float)
     if mus.shape != (B,):
         mus = np.broadcast_to(mus, (B,))
-    keys = [array_key(float(mus[b]), p_G[b], n_G[b]) for b in range(B)]
+    grasps = [array_key(p_G[b], n_G[b]) for b in range(B)]
+    keys = [(float(mus[b]), grasp) for b, grasp in enumerate(grasps)]
     out: list = [_RECENT.get(k) for k in keys]
-    todo = [b for b in range(B) if out[b] is None]
+    # Each new (grasp, µ) reduced once, however many of the B share it (a sweep's cases of one µ).
+    first = {keys[b]: b for b in reversed(range(B)) if out[b] is None}
+    todo = sorted(first.values())
     if todo:
-        for b, rg in zip(todo, _reduce_many(p_G[todo].copy(), n_G[todo].copy(), mus[todo])):
-            out[b] = _RECENT.put(keys[b], rg)
+        reduced = dict(zip((keys[b] for b in todo),
+                           _reduce_many(p_G[todo].copy(), n_G[todo].copy(), mus[todo], [grasps[b] for b in todo])))
+        for key, rg in reduced.items():
+            _RECENT.put(key, rg)
+        out = [rg if rg is not None else reduced[k] for rg, k in zip(out, keys)]
     return out
 
 
-def _reduce_many(p_G: np.ndarray, n_G: np.ndarray, mus: np.ndarray) -> list[ReducedGeometry]:
-    """The reductions of :func:`reduce_geometry_many`, computed."""
+def _reduce_many(p_G: np.ndarray, n_G: np.ndarray, mus: np.ndarray, grasps: list[tuple]) -> list[ReducedGeometry]:
+    """The reductions of :func:`reduce_geometry_many`, computed (``grasps``: each grasp's key, for
+    :func:`_grasp_matrix`)."""
     B, K = p_G.shape[:2]
     # The cup columns of every grasp at once: the matrix of all B K cups as one grasp, split by grasp;
     # column 0 of a grasp (Fv) is minus the sum of its cups' Fn columns.
@@ -162,8 +178,19 @@ def _reduce_many(p_G: np.ndarray, n_G: np.ndarray, mus: np.ndarray) -> list[Redu
         for i, b in enumerate(full):
             out[b] = ReducedGeometry(A[i], 6, Uf[i], P_min[i], s_hat[i], y_hat[i], K, float(mus[b]), p_G[b], n_G[b])
     for b in np.flatnonzero(rank != 6):
-        out[b] = reduce_geometry(p_G[b], n_G[b], mus[b])
+        out[b] = reduce_with_friction(p_G[b], n_G[b], _grasp_matrix(grasps[b], p_G[b], n_G[b]), mus[b])
     return out
+
+
+#: Equilibrium matrices of the latest rank-deficient grasps, by the bytes of their cups: the part of the
+#: reduction that µ leaves alone (the matrix is never changed: each reduction folds µ into a copy).
+_GRASP_MATRICES = Recent(RECENT_GRASPS)
+
+
+def _grasp_matrix(key: tuple, p_G: np.ndarray, n_G: np.ndarray) -> np.ndarray:
+    """:func:`polypus.mvf.problem.equilibrium_matrix` of one grasp, computed once per grasp."""
+    A = _GRASP_MATRICES.get(key)
+    return A if A is not None else _GRASP_MATRICES.put(key, equilibrium_matrix(p_G, n_G))
 
 
 def shift_into_cone(v: np.ndarray, K: int) -> np.ndarray:
