@@ -8,7 +8,7 @@ import pyarrow.parquet as pq
 import pytest
 
 from polypus import pipeline
-from polypus.studies import case_cache, sweep_rows
+from polypus.studies import case_cache, sweep, sweep_rows
 from polypus.studies.case_cache import _Motions
 from polypus.studies.sweep import load_sweep, parse_sweep, solve_batch
 from polypus.studies.sweep_rows import solve_batch_table
@@ -100,9 +100,28 @@ def test_small_batches(n):
     assert table.column_names[-2:] == ["solver", "solve_s"]
 
 
-def test_curve_steps_are_the_plain_paths():
+def test_curve_steps_are_every_stride_th_the_peak_and_the_last():
     for n in (1, 2, 399, 400, 401, 805, 1508, 4000):
-        stride = max(1, -(-n // sweep_rows.CURVE_POINTS))
+        stride = max(1, -(-n // sweep.CURVE_POINTS))
         for peak in {p for p in (0, 1, n // 3, n - 2, n - 1) if 0 <= p < n}:
             plain = np.unique(np.r_[np.arange(0, n, stride), peak, n - 1])
-            np.testing.assert_array_equal(sweep_rows._curve_indices(n, peak), plain)
+            np.testing.assert_array_equal(sweep.curve_indices(n, peak), plain)
+
+
+@pytest.mark.parametrize("case, holds", [({"mu": 0.6}, True), ({"gripper.fingers": 1, "gripper.phalanxes": 1}, False)])
+def test_a_row_is_the_results_summary_and_its_curve(case, holds):
+    """The one definition of a row (both paths build theirs from it) against the result's own summary and
+    series: a grasp that holds and one that cannot (no peak, the first step it cannot hold)."""
+    data = parse_sweep({"base": "paper-box-mu0.6", "mode": "cases", "set": FAST_SET, "cases": [case]})
+    result = sweep.solve_case(data.cases[0], "fast")
+    s, series = result.summary(), result.series()
+    row = sweep._result_row(result)
+    assert row["feasible"] is s["feasible"] is holds
+    for key in ("peak_mvf_N", "peak_time_s", "peak_theta_deg", "final_mvf_N", "first_infeasible_time_s", "steps"):
+        assert row[key] == s[key], key
+    assert row["active_cups"] == len(s["active_cups"]) and row["contact"] == result.contact
+    assert row["reason"] == ("" if s["feasible"] else f"cannot hold from t = {s['first_infeasible_time_s']:.4f} s")
+    n = s["steps"]
+    picked = np.unique(np.r_[np.arange(0, n, -(-n // sweep.CURVE_POINTS)), result.peak_index, n - 1])
+    assert row["curve_t_s"] == [series["t_s"][i] for i in picked]
+    assert row["curve_mvf_N"] == [series["mvf_N"][i] for i in picked]

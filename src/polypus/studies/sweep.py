@@ -351,26 +351,49 @@ def _failure_row(case: Case, reason: str) -> dict:
 
 
 def _result_row(result) -> dict:
-    s = result.summary()
-    mvf = result.solution.mvf_N
-    stride = max(1, math.ceil(len(mvf) / CURVE_POINTS))
-    idx = np.unique(np.r_[np.arange(0, len(mvf), stride), result.peak_index, len(mvf) - 1])
+    """A solved case's row of the plain path: :func:`result_values`, the curve as lists (``None`` where not finite)."""
+    row = result_values(result)
+    row["curve_t_s"] = row["curve_t_s"].tolist()
+    row["curve_mvf_N"] = _finite_or_none(row["curve_mvf_N"])
+    return row
+
+
+def result_values(result) -> dict[str, Any]:
+    """A solved case's output values (the :meth:`ScenarioResult.summary` numbers), its curve as arrays.
+
+    The one definition of a row, for the plain path (:func:`solve_batch`) and the batched one
+    (:mod:`.sweep_rows`): the peak found once; ``None`` where the grasp cannot hold.
+    """
+    mvf, feasible_steps = result.solution.mvf_N, result.solution.feasible
+    k = result.kinematics
+    feasible = bool(feasible_steps.all())
+    first = None if feasible else float(k.t_s[np.flatnonzero(~feasible_steps)[0]])
+    peak = int(np.argmax(mvf))
+    final = float(mvf[-1])
+    idx = curve_indices(len(mvf), peak)
     return {
         "ok": True,
-        "feasible": bool(s["feasible"]),
-        "reason": "" if s["feasible"] else
-                  f"cannot hold from t = {s['first_infeasible_time_s']:.4f} s",
-        "peak_mvf_N": s["peak_mvf_N"],
-        "peak_time_s": s["peak_time_s"],
-        "peak_theta_deg": s["peak_theta_deg"],
-        "final_mvf_N": s["final_mvf_N"],
-        "first_infeasible_time_s": s["first_infeasible_time_s"],
-        "active_cups": len(s["active_cups"]),
-        "steps": s["steps"],
-        "curve_t_s": result.kinematics.t_s[idx].tolist(),
-        "curve_mvf_N": _finite_or_none(mvf[idx]),
+        "feasible": feasible,
+        "reason": "" if feasible else f"cannot hold from t = {first:.4f} s",
+        "peak_mvf_N": float(mvf[peak]) if feasible else None,
+        "peak_time_s": float(k.t_s[peak]) if feasible else None,
+        "peak_theta_deg": float(np.rad2deg(k.theta_rad[peak])) if feasible else None,
+        "final_mvf_N": final if np.isfinite(final) else None,
+        "first_infeasible_time_s": first,
+        "active_cups": len(result.grasp.active_indices),
+        "steps": len(k),
+        "curve_t_s": k.t_s[idx],
+        "curve_mvf_N": mvf[idx],
         "contact": result.contact,
     }
+
+
+def curve_indices(n: int, peak: int) -> np.ndarray:
+    """The steps of the stored curve: every ``stride``-th, the peak and the last (sorted, once each)."""
+    stride = max(1, math.ceil(n / CURVE_POINTS))
+    extra = sorted({i for i in (peak, n - 1) if i % stride})
+    grid = np.arange(0, n, stride)
+    return np.sort(np.concatenate([grid, extra])) if extra else grid
 
 
 def _finite_or_none(values: np.ndarray) -> list:

@@ -33,8 +33,8 @@ import numpy as np
 from ..pipeline import Prepared, ScenarioResult, solve_prepared_many
 from ..scenario.files import parse_scenario
 from .case_cache import CaseCache
-from .sweep import (CURVE_POINTS, Case, CupChoice, _input_columns, _retime_columns, _single_thread_numba,
-                    failure_reason, solve_case)
+from .sweep import (Case, CupChoice, _failure_row, _input_columns, _retime_columns, _single_thread_numba,
+                    failure_reason, result_values, solve_case)
 
 #: Most cases prepared and solved at once in a batch (bounds the solutions held in memory).
 SUB_BATCH_CASES = 32
@@ -87,7 +87,7 @@ def _solve_rows(cases: list[Case], solver: str, cups: CupChoice | None, cache: C
     rows = []
     for case, outcome, own_s, part in zip(cases, outcomes, prep_s, share):
         t = time.perf_counter()
-        row = _failure_values(case, outcome) if isinstance(outcome, str) else _result_values(outcome)
+        row = _failure_values(case, outcome) if isinstance(outcome, str) else result_values(outcome)
         if cups is not None:
             row.update(cups.columns(row["peak_mvf_N"] if row["ok"] else None))
             if cups.retime is not None:
@@ -111,42 +111,7 @@ def _failure_values(case: Case, reason: str) -> dict[str, Any]:
     """A failed case's values: the numbers the plain path's row lacks are NaN (``None`` is a result's "none")."""
     missing = dict.fromkeys(("peak_mvf_N", "peak_time_s", "peak_theta_deg", "final_mvf_N",
                              "first_infeasible_time_s", "active_cups", "steps"), math.nan)
-    return {"ok": False, "feasible": False, "reason": reason, **missing, "curve_t_s": None, "curve_mvf_N": None,
-            "contact": (case.data.get("contact") or {}).get("model") or "rigid"}
-
-
-def _result_values(result: ScenarioResult) -> dict[str, Any]:
-    """:func:`.sweep._result_row`'s values, by the same expressions, the peak found once, the curve as arrays."""
-    mvf, feasible_steps = result.solution.mvf_N, result.solution.feasible
-    k = result.kinematics
-    feasible = bool(feasible_steps.all())
-    first = None if feasible else float(k.t_s[np.flatnonzero(~feasible_steps)[0]])
-    peak = int(np.argmax(mvf))
-    final = float(mvf[-1])
-    idx = _curve_indices(len(mvf), peak)
-    return {
-        "ok": True,
-        "feasible": feasible,
-        "reason": "" if feasible else f"cannot hold from t = {first:.4f} s",
-        "peak_mvf_N": float(mvf[peak]) if feasible else None,
-        "peak_time_s": float(k.t_s[peak]) if feasible else None,
-        "peak_theta_deg": float(np.rad2deg(k.theta_rad[peak])) if feasible else None,
-        "final_mvf_N": final if np.isfinite(final) else None,
-        "first_infeasible_time_s": first,
-        "active_cups": len(result.grasp.active_indices),
-        "steps": len(k),
-        "curve_t_s": k.t_s[idx],
-        "curve_mvf_N": mvf[idx],
-        "contact": result.contact,
-    }
-
-
-def _curve_indices(n: int, peak: int) -> np.ndarray:
-    """The steps of the stored curve: every ``stride``-th, the peak and the last (sorted, once each)."""
-    stride = max(1, math.ceil(n / CURVE_POINTS))
-    extra = sorted({i for i in (peak, n - 1) if i % stride})
-    grid = np.arange(0, n, stride)
-    return np.sort(np.concatenate([grid, extra])) if extra else grid
+    return {**_failure_row(case, reason), **missing, "curve_t_s": None, "curve_mvf_N": None}
 
 
 def _table(cases: list[Case], values: dict[str, list], cups: CupChoice | None, solver: str):
