@@ -15,7 +15,8 @@ from typer.testing import CliRunner
 from polypus.cli import app
 from polypus.files.resultstore import ResultStore
 from polypus.studies.sweep import SweepError, apply_overrides, load_sweep, parse_sweep, solve_batch
-from polypus.studies.sweep_run import builtin_sweep_path, open_client, run_sweep
+from polypus.studies.sweep_run import (WORKER_MMAP_THRESHOLD_B, WORKER_TRIM_THRESHOLD_B, builtin_sweep_path,
+                                       open_client, run_sweep)
 
 #: Coarse, short cases: about 0.05-0.1 s each with the reference solver.
 FAST_SET = {"dt_s": 0.02, "motion.hold_before_s": 0.0, "motion.hold_after_s": 0.0}
@@ -135,6 +136,11 @@ def test_killed_worker_mid_sweep_loses_and_duplicates_nothing(tmp_path):
     try:
         pids = client.run(os.getpid)
         victim = sorted(pids.values())[0]
+        # The workers' allocator keeps a batch's freed memory (sweep_run._worker_environ), not Dask's 64 KiB trim.
+        names = ("MALLOC_MMAP_THRESHOLD_", "MALLOC_TRIM_THRESHOLD_")
+        allocator = client.run(lambda: [os.environ.get(k) for k in names])
+        assert list(allocator.values()) == [[str(WORKER_MMAP_THRESHOLD_B), str(WORKER_TRIM_THRESHOLD_B)]] * 2
+        assert WORKER_TRIM_THRESHOLD_B > 65536
 
         def kill_once(_n):
             if not killed:
