@@ -43,9 +43,12 @@ BINDING_RTOL = 1e-5
 
 #: Relative tolerance (of the peak MVF) within which two steps' MVFs count as the same peak: the
 #: reported peak time is the first such step's, so a curve with two equal peaks (a symmetric grasp)
-#: or a flat top reports the same time whichever solver's last digits made one a hair higher. Well
-#: above the solvers' disagreement (1e-6 of max(1 N, MVF) at most, typically 1e-8).
-PEAK_TIE_RTOL = 1e-6
+#: or a flat top (a hold) reports the same time whichever solver's last digits made one a hair higher.
+#: Above what separates two equal peaks in a solver's answer (1e-10 relative in the fast solver's on
+#: the symmetric prism locations; Clarabel stops at a 1e-8 gap), and small enough that a smooth peak
+#: rarely moves: 14 of the 1,000 `box-mu-T` peak times are one 1 ms step earlier than np.argmax's
+#: (1e-6 would move 132).
+PEAK_TIE_RTOL = 1e-7
 
 #: Most time steps a trajectory may be sampled on (about 0.8 kB each in the solver):
 #: beyond it a run is refused before any work, naming dt_s and the motion's length.

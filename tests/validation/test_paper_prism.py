@@ -15,6 +15,7 @@ import pytest
 from typer.testing import CliRunner
 
 from polypus.cli import app
+from polypus.defaults import PEAK_TIE_RTOL
 from polypus.pipeline import solve_scenario
 from polypus.scenario import load_scenario, parse_scenario, read_scenario_toml
 from polypus.studies.search import search_grasps
@@ -86,7 +87,7 @@ def test_a_symmetric_grasp_reports_one_peak_time_whichever_solver(solved):
     for name in LOCATIONS[0], LOCATIONS[2]:
         mvf = solved[name].solution.mvf_N
         second = mvf[solved[name].kinematics.t_s > 1.4].max()
-        assert second == pytest.approx(mvf.max(), rel=1e-6), name  # the tie this test is about
+        assert second == pytest.approx(mvf.max(), rel=PEAK_TIE_RTOL), name  # the tie this test is about
         times = {solve_scenario(load_scenario(name), solver=s).peak_time_s for s in ("fast", "clarabel")}
         assert times == {solved[name].peak_time_s}, name
 

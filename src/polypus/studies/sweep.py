@@ -368,14 +368,14 @@ def result_values(result) -> dict[str, Any]:
     k = result.kinematics
     feasible = bool(feasible_steps.all())
     first = None if feasible else float(k.t_s[np.flatnonzero(~feasible_steps)[0]])
-    peak = int(np.argmax(mvf))
+    peak = result.peak_index  # the first step within PEAK_TIE_RTOL of the largest MVF
     final = float(mvf[-1])
     idx = curve_indices(len(mvf), peak)
     return {
         "ok": True,
         "feasible": feasible,
         "reason": "" if feasible else f"cannot hold from t = {first:.4f} s",
-        "peak_mvf_N": float(mvf[peak]) if feasible else None,
+        "peak_mvf_N": result.peak_mvf_N if feasible else None,
         "peak_time_s": float(k.t_s[peak]) if feasible else None,
         "peak_theta_deg": float(np.rad2deg(k.theta_rad[peak])) if feasible else None,
         "final_mvf_N": final if np.isfinite(final) else None,
