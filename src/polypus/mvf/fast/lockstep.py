@@ -35,6 +35,8 @@ L = LANES
 #: the termination tests of :func:`lane_status`, or redone by the QR kernel.
 PREDICTOR_REFINE = 0
 CORRECTOR_REFINE = 1
+#: Distance inside the cones of the shifted least-squares start (:func:`load_lane`).
+START_MARGIN = 0.01
 
 
 @nb.njit(**JIT)
@@ -94,8 +96,40 @@ def lane_status(lanes, res, l, n):
 
 
 @nb.njit(**JIT)
+def shift_lane(v, l, K, margin):
+    """ECOS-style: add ``(margin + alpha) e`` to lane ``l`` of ``v`` unless it is ``margin``-interior already.
+
+    ``alpha = max(-v_0, max_k ||v_k,1:|| - v_k,0)`` is the distance of the
+    farthest block from its cone along ``e``; returns ``e^T v`` after the shift.
+    """
+    alpha = -v[U(0 * L + l)]
+    for k in range(K):
+        i = 1 + 3 * k
+        alpha = max(alpha, math.sqrt(v[U((i + 1) * L + l)] ** 2 + v[U((i + 2) * L + l)] ** 2) - v[U(i * L + l)])
+    if alpha >= -margin:
+        v[U(0 * L + l)] += margin + alpha
+        for k in range(K):
+            v[U((1 + 3 * k) * L + l)] += margin + alpha
+    ev = v[U(0 * L + l)]
+    for k in range(K):
+        ev += v[U((1 + 3 * k) * L + l)]
+    return ev
+
+
+@nb.njit(**JIT)
 def load_lane(lanes, l, t, K, steps):
-    """Put step ``t`` of ``steps`` (:class:`.records.Steps`) in lane ``l`` at the precomputed cold start."""
+    """Put step ``t`` of ``steps`` (:class:`.records.Steps`) in lane ``l`` at the cold start.
+
+    The least-squares points of :func:`.ipm.cold_start` -- minimum-norm
+    ``x = P b``, ``s = c - A^T y`` with ``y`` the least-squares dual -- are
+    shifted only just inside their cones (:data:`START_MARGIN`), then both
+    along ``e`` by Mehrotra's balancing terms (Mehrotra 1992, sec. 7, for
+    linear programs; here ``e`` is the cones' identity): ``x += (x^T s / 2 e^T s) e``,
+    ``s += (x^T s / 2 e^T x) e``. The complementarity of the start is then
+    set by the problem rather than by the unit shift of ECOS and of
+    :func:`.ipm.cold_start`, whose larger start cost about 0.8 iteration on
+    the cold 6-cup set.
+    """
     g = steps.geo[t]
     A_all, P_all, b_all = steps.A, steps.P, steps.b
     n = 1 + 3 * K
@@ -109,18 +143,24 @@ def load_lane(lanes, l, t, K, steps):
             A[U((j * 6 + r) * L + l)] = A_all[g, r, j]
     for j in range(n):
         t2 = 0.0
+        t3 = 1.0 if j == 0 else 0.0
         for r in range(6):
             t2 += P_all[g, j, r] * b[U(r * L + l)]
+            t3 -= A[U((j * 6 + r) * L + l)] * y[U(r * L + l)]
         x[U(j * L + l)] = t2
-        s[U(j * L + l)] = steps.shat[g, j]
-    alpha = -x[U(0 * L + l)]
+        s[U(j * L + l)] = t3
+    ex = shift_lane(x, l, K, START_MARGIN)
+    es = shift_lane(s, l, K, START_MARGIN)
+    xs = 0.0
+    for j in range(n):
+        xs += x[U(j * L + l)] * s[U(j * L + l)]
+    dx = 0.5 * xs / es
+    ds = 0.5 * xs / ex
+    x[U(0 * L + l)] += dx
+    s[U(0 * L + l)] += ds
     for k in range(K):
-        i = 1 + 3 * k
-        alpha = max(alpha, math.sqrt(x[U((i + 1) * L + l)] ** 2 + x[U((i + 2) * L + l)] ** 2) - x[U(i * L + l)])
-    if alpha >= 0.0:
-        x[U(0 * L + l)] += 1.0 + alpha
-        for k in range(K):
-            x[U((1 + 3 * k) * L + l)] += 1.0 + alpha
+        x[U((1 + 3 * k) * L + l)] += dx
+        s[U((1 + 3 * k) * L + l)] += ds
     lanes.tau[l] = 1.0
     lanes.kap[l] = 1.0
     lanes.iters[l] = 0
