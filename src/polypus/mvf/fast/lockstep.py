@@ -2,8 +2,9 @@
 
 :func:`solve_cold` solves a batch of steps without warm start: ``LANES``
 problems of the same cup count are iterated together by the homogeneous
-self-dual method of :mod:`.ipm` (same start, same Mehrotra predictor-
-corrector, same tolerances and termination tests), with the Newton systems
+self-dual method of :mod:`.ipm` (same Mehrotra predictor-corrector, same
+tolerances and termination tests; a start closer to the cones' boundary,
+see :func:`load_lane`), with the Newton systems
 solved by a Cholesky factorisation of the normal matrix (see
 :mod:`.lane_algebra`) and refined less (:data:`PREDICTOR_REFINE`). A
 finished lane takes the next problem at once. A lane that the Cholesky path
