@@ -29,13 +29,15 @@ from .lane_state import FALLBACK, LANES, U
 
 L = LANES
 #: Refinement steps of the two directions. The predictor only sets the
-#: centring ``sigma`` and the second-order term of the corrector, and the
-#: iterate moves along the corrector alone, so the predictor is not refined;
-#: one step on the corrector kept the iteration count (a second step, as in
-#: :mod:`.ipm`, did not lower it on the cold 6-cup set). Every answer is still accepted only by
-#: the termination tests of :func:`lane_status`, or redone by the QR kernel.
+#: centring ``sigma`` and the second-order term of the corrector, so it is not
+#: refined. Neither is the corrector: from the start of :func:`load_lane`, one
+#: refinement step kept the iterations (8.6 on the cold 6-cup set, 9.7 on the
+#: 10^4-problem agreement set) and cost a KKT residual and a fifth solve per
+#: iteration; without it the QR kernel redid 5 of those 10^4 problems instead
+#: of 1. Every answer is still accepted only by the termination tests of
+#: :func:`lane_status` (the same 1e-10 tests as :mod:`.ipm`), or redone by the QR kernel.
 PREDICTOR_REFINE = 0
-CORRECTOR_REFINE = 1
+CORRECTOR_REFINE = 0
 #: Distance inside the cones of the shifted least-squares start (:func:`load_lane`).
 START_MARGIN = 0.01
 
