@@ -1,6 +1,7 @@
 """The certified dual Newton method of the least-squeeze stage, against its pieces' definitions, CVXPY and Clarabel."""
 
 import dataclasses
+import warnings
 
 import numpy as np
 import pytest
@@ -81,7 +82,9 @@ def _cvxpy_least_squeeze(E, mu, c):
     f = cp.Variable(3 * K)
     cons = [E @ f == c] + [cp.norm(f[3 * k + 1:3 * k + 3]) <= mu * f[3 * k] for k in range(K)]
     problem = cp.Problem(cp.Minimize(cp.sum_squares(f)), cons)
-    problem.solve(solver=cp.CLARABEL, tol_gap_abs=1e-11, tol_gap_rel=1e-11, tol_feas=1e-11)
+    with warnings.catch_warnings():  # "optimal_inaccurate" is a status the caller handles, not a warning
+        warnings.simplefilter("ignore", UserWarning)
+        problem.solve(solver=cp.CLARABEL, tol_gap_abs=1e-11, tol_gap_rel=1e-11, tol_feas=1e-11)
     return f.value, problem.status
 
 
