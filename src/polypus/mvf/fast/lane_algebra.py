@@ -9,9 +9,9 @@ an unsigned index let LLVM's loop vectoriser prove the accesses independent).
 
 The Newton systems are solved through the normal equations
 ``M = A W^-2 A^T = B B^T`` with ``B = W^-1 A^T`` (formed from ``B``, never from
-``W^-2``), a Cholesky factorisation of the 6 x 6 ``M`` per lane, and
-iterative refinement on the whole reduced KKT system as in the
-single-problem kernel. A lane whose Cholesky pivot collapses, whose iterate
+``W^-2``) and a Cholesky factorisation of the 6 x 6 ``M`` per lane (no
+iterative refinement, unlike the single-problem kernel: see
+:func:`.lockstep.direction`). A lane whose Cholesky pivot collapses, whose iterate
 leaves the cone or which runs out of iterations is handed back marked
 ``FALLBACK``; the caller re-solves it with the QR kernel. A finished lane is
 refilled with the next problem at once, so lanes never idle while problems
@@ -427,57 +427,3 @@ def kkt_solve(lanes, K, sc, col, den, r1, r2, r3, d, g):
     for j in range(n):
         for l in range(L):
             dx[U(j * L + l)] += col.dx[U(j * L + l)] * dtau[l]
-
-
-@nb.njit(**JIT)
-def kkt_residual(lanes, K, sc, wk, r1, r2, r3, d, e1, e2, e3):
-    """Residual ``(e1, e2, e3)`` of ``d`` in the reduced KKT system; updates ``wk.done``.
-
-    Returns True when every lane has converged (or is idle).
-    """
-    A, b, v, e = lanes.A, lanes.b, sc.v, sc.e
-    dx, dy, dtau, kt = d.dx, d.dy, d.dtau, wk.kt
-    err, err2, done = wk.err, wk.err2, wk.done
-    L = LANES
-    for l in range(L):
-        t = r3[l] - dx[U(0 * L + l)] + kt[l] * dtau[l]
-        for r in range(6):
-            t += b[U(r * L + l)] * dy[U(r * L + l)]
-        e3[l] = t
-        w = e[U(0 * L + l)]
-        t = r1[U(0 * L + l)] + w * w * dx[U(0 * L + l)] + dtau[l]
-        for r in range(6):
-            t -= A[U((0 * 6 + r) * L + l)] * dy[U(r * L + l)]
-            e2[U(r * L + l)] = r2[U(r * L + l)] + b[U(r * L + l)] * dtau[l] - A[U((0 * 6 + r) * L + l)] * dx[U(0 * L + l)]
-        e1[U(0 * L + l)] = t
-        err[l] = max(abs(e3[l]), abs(t))
-    for k in range(K):
-        i = 1 + 3 * k
-        for l in range(L):
-            f = e[U((k + 1) * L + l)]
-            v0, v1, v2 = v[U((k * 3 + 0) * L + l)], v[U((k * 3 + 1) * L + l)], v[U((k * 3 + 2) * L + l)]
-            u0, u1, u2 = dx[U(i * L + l)], dx[U((i + 1) * L + l)], dx[U((i + 2) * L + l)]
-            vu = v0 * u0 + v1 * u1 + v2 * u2
-            w0 = f * (2.0 * v0 * vu - u0)
-            w1 = f * (2.0 * v1 * vu + u1)
-            w2 = f * (2.0 * v2 * vu + u2)
-            vu = v0 * w0 + v1 * w1 + v2 * w2
-            t0 = r1[U(i * L + l)] + f * (2.0 * v0 * vu - w0)
-            t1 = r1[U((i + 1) * L + l)] + f * (2.0 * v1 * vu + w1)
-            t2 = r1[U((i + 2) * L + l)] + f * (2.0 * v2 * vu + w2)
-            for r in range(6):
-                yr = dy[U(r * L + l)]
-                t0 -= A[U((i * 6 + r) * L + l)] * yr
-                t1 -= A[U(((i + 1) * 6 + r) * L + l)] * yr
-                t2 -= A[U(((i + 2) * 6 + r) * L + l)] * yr
-                e2[U(r * L + l)] -= A[U((i * 6 + r) * L + l)] * u0 + A[U(((i + 1) * 6 + r) * L + l)] * u1 + A[U(((i + 2) * 6 + r) * L + l)] * u2
-            e1[U(i * L + l)], e1[U((i + 1) * L + l)], e1[U((i + 2) * L + l)] = t0, t1, t2
-            err[l] = max(err[l], max(abs(t0), max(abs(t1), abs(t2))))
-    all_done = True
-    for l in range(L):
-        m2 = 0.0
-        for r in range(6):
-            m2 = max(m2, abs(e2[U(r * L + l)]))
-        done[l] = done[l] or (err[l] <= wk.thr[l] and m2 <= wk.thr2[l])
-        all_done = all_done and done[l]
-    return all_done

@@ -85,17 +85,12 @@ class Work(NamedTuple):
     sigma: np.ndarray  # (L,) centring
     den: np.ndarray  # (L,) Schur complement of the dtau column
     kt: np.ndarray  # (L,) kappa / tau
-    thr: np.ndarray  # (L,) refinement thresholds (all rows, primal rows)
-    thr2: np.ndarray  # (L,)
-    err: np.ndarray  # (L,) refinement errors (all rows, primal rows)
-    err2: np.ndarray  # (L,)
-    done: np.ndarray  # (L,) bool: refinement converged
     step: np.ndarray  # (L,) step length
     step2: np.ndarray  # (L,)
 
 
 def lane_workspace(K: int) -> tuple:
-    """Allocate the lanes, scaling, residuals, four directions and scratch vectors for ``K`` cups.
+    """Allocate the lanes, scaling, residuals, two directions and scratch vectors for ``K`` cups.
 
     Every array is flat: entry ``(row, l)`` of a ``(rows, L)`` block is at
     ``row * LANES + l`` (see :data:`U`); ``A`` and ``B`` hold their columns as
@@ -109,7 +104,7 @@ def lane_workspace(K: int) -> tuple:
                   np.ones(L), np.ones(L), np.full(L, -1, dtype=np.int64), np.zeros(L, dtype=np.int64))
     sc = Scaling(o(max(K, 1), 3, L), o(K + 1, L), o(K + 1, L), o(n, L), f(n, 6, L), f(6, 6, L), np.ones(L, dtype=np.bool_))
     res = Residuals(f(6, L), f(n, L), f(L), f(L), f(L), f(L), f(L), f(L))
-    dirs = tuple(Direction(f(n, L), f(6, L), f(L)) for _ in range(4))
+    dirs = tuple(Direction(f(n, L), f(6, L), f(L)) for _ in range(2))  # the dtau column, the step
     wk = Work(f(n, L), f(6, L), f(L), f(n, L), f(n, L), f(n, L), f(n, L), f(L), f(L), np.ones(L), f(L),
-              np.ones(L), f(L), f(L), f(L), f(L), f(L), np.zeros(L, dtype=np.bool_), f(L), f(L))
+              np.ones(L), f(L), f(L), f(L))
     return lanes, sc, res, dirs, wk

@@ -6,7 +6,7 @@ self-dual method of :mod:`.ipm` (same Mehrotra predictor-corrector, same
 tolerances and termination tests; a start closer to the cones' boundary,
 see :func:`load_lane`), with the Newton systems
 solved by a Cholesky factorisation of the normal matrix (see
-:mod:`.lane_algebra`) and refined less (:data:`PREDICTOR_REFINE`). A
+:mod:`.lane_algebra`) and not refined (see :func:`direction`). A
 finished lane takes the next problem at once. A lane that the Cholesky path
 cannot finish -- a collapsed pivot, an iterate leaving the cone, a vanishing
 step, the iteration limit -- is solved again from the start by the QR kernel
@@ -23,22 +23,12 @@ import math
 import numba as nb
 import numpy as np
 
-from .constants import INFEASIBLE, JIT, MAX_ITER, OPTIMAL, REFINE_RTOL, TOL_FEAS, TOL_GAP, TOL_INFEAS
+from .constants import INFEASIBLE, JIT, MAX_ITER, OPTIMAL, TOL_FEAS, TOL_GAP, TOL_INFEAS
 from .ipm import ipm_solve, ipm_work
-from .lane_algebra import apply_W, factor_normal, kkt_residual, kkt_solve, max_step, normal_solve, nt_scaling
+from .lane_algebra import apply_W, factor_normal, kkt_solve, max_step, normal_solve, nt_scaling
 from .lane_state import FALLBACK, LANES, U
 
 L = LANES
-#: Refinement steps of the two directions. The predictor only sets the
-#: centring ``sigma`` and the second-order term of the corrector, so it is not
-#: refined. Neither is the corrector: from the start of :func:`load_lane`, one
-#: refinement step kept the iterations (8.6 on the cold 6-cup set, 9.7 on the
-#: 10^4-problem agreement set) and cost a KKT residual and a fifth solve per
-#: iteration; without it the QR kernel redid 5 of those 10^4 problems instead
-#: of 1. Every answer is still accepted only by the termination tests of
-#: :func:`lane_status` (the same 1e-10 tests as :mod:`.ipm`), or redone by the QR kernel.
-PREDICTOR_REFINE = 0
-CORRECTOR_REFINE = 0
 #: Distance inside the cones of the shifted least-squares start (:func:`load_lane`).
 START_MARGIN = 0.01
 
@@ -197,43 +187,19 @@ def store_lane(lanes, l, code, out):
 
 
 @nb.njit(**JIT)
-def refine_direction(lanes, K, sc, wk, col, r1, r2, r3, d, corr, e1, e2, e3, refine):
-    """At most ``refine`` steps of iterative refinement of ``d`` on the reduced KKT system.
+def direction(lanes, K, sc, res, wk, col, d):
+    """Predictor or corrector direction ``d``, unrefined.
 
-    A lane stops once its residual is below ``REFINE_RTOL`` of the right-hand
-    side (and its primal rows below a hundredth of the feasibility tolerance);
-    the loop stops when every lane has.
+    The predictor only sets the centring ``sigma`` and the second-order term
+    of the corrector. The corrector is not refined either: from the start of
+    :func:`load_lane`, one step of iterative refinement on the reduced KKT
+    system kept the iterations (8.6 on the cold 6-cup set, 9.7 on the
+    10^4-problem agreement set) and cost a KKT residual and a fifth solve per
+    iteration; without it the QR kernel redid 5 of those 10^4 problems instead
+    of 1. Every answer is still accepted only by the termination tests of
+    :func:`lane_status` (the same 1e-10 tests as :mod:`.ipm`), or redone by
+    the QR kernel.
     """
-    n = 1 + 3 * K
-    L = LANES
-    for l in range(L):
-        t = abs(r3[l])
-        for r in range(6):
-            t = max(t, abs(r2[U(r * L + l)]))
-        wk.thr[l] = t
-    for j in range(n):
-        for l in range(L):
-            wk.thr[l] = max(wk.thr[l], abs(r1[U(j * L + l)]))
-    for l in range(L):
-        wk.thr[l] *= REFINE_RTOL
-        wk.thr2[l] = min(wk.thr[l], 1e-2 * TOL_FEAS * lanes.tau[l])
-        wk.done[l] = lanes.problem[l] < 0
-    for _ in range(refine):
-        if kkt_residual(lanes, K, sc, wk, r1, r2, r3, d, e1, e2, e3):
-            break
-        kkt_solve(lanes, K, sc, col, wk.den, e1, e2, e3, corr, wk.g)
-        for j in range(n):
-            for l in range(L):
-                d.dx[U(j * L + l)] = d.dx[U(j * L + l)] if wk.done[l] else d.dx[U(j * L + l)] + corr.dx[U(j * L + l)]
-        for l in range(L):
-            d.dtau[l] = d.dtau[l] if wk.done[l] else d.dtau[l] + corr.dtau[l]
-            for r in range(6):
-                d.dy[U(r * L + l)] = d.dy[U(r * L + l)] if wk.done[l] else d.dy[U(r * L + l)] + corr.dy[U(r * L + l)]
-
-
-@nb.njit(**JIT)
-def direction(lanes, K, sc, res, wk, col, d, corr, e1, e2, e3, refine):
-    """Predictor or corrector direction ``d``, ``refine`` refinement steps (``corr`` the correction)."""
     n = 1 + 3 * K
     L = LANES
     r1, r2, r3, eta = wk.r1, wk.r2, wk.r3, wk.eta
@@ -246,8 +212,6 @@ def direction(lanes, K, sc, res, wk, col, d, corr, e1, e2, e3, refine):
             r2[U(r * L + l)] = -eta[l] * res.rp[U(r * L + l)]
         r3[l] = -eta[l] * res.rg[l] - wk.rk[l] / lanes.tau[l]
     kkt_solve(lanes, K, sc, col, wk.den, r1, r2, r3, d, wk.g)
-    if refine > 0:
-        refine_direction(lanes, K, sc, wk, col, r1, r2, r3, d, corr, e1, e2, e3, refine)
     # Slack and kappa directions, step to the boundary.
     A, ds = lanes.A, wk.ds
     for j in range(n):
@@ -273,7 +237,7 @@ def iterate(lanes, K, sc, res, dirs, wk):
     """One Mehrotra predictor-corrector iteration of every lane (idle lanes do not move)."""
     n = 1 + 3 * K
     L = LANES
-    col, d, corr, ee = dirs
+    col, d = dirs
     lam, q = sc.lam, wk.q
     for l in range(L):
         lanes.iters[l] += 1
@@ -299,7 +263,7 @@ def iterate(lanes, K, sc, res, dirs, wk):
     for l in range(L):
         wk.eta[l] = 1.0
         wk.rk[l] = -lanes.tau[l] * lanes.kap[l]
-    direction(lanes, K, sc, res, wk, col, d, corr, ee.dx, ee.dy, ee.dtau, PREDICTOR_REFINE)
+    direction(lanes, K, sc, res, wk, col, d)
     for l in range(L):
         a = min(1.0, wk.step[l])
         wk.sigma[l] = (1.0 - a) ** 3
@@ -327,7 +291,7 @@ def iterate(lanes, K, sc, res, dirs, wk):
             il0 = 1.0 / l0
             q[U((i + 1) * L + l)] = (c1 - q0 * l1) * il0
             q[U((i + 2) * L + l)] = (c2 - q0 * l2) * il0
-    direction(lanes, K, sc, res, wk, col, d, corr, ee.dx, ee.dy, ee.dtau, CORRECTOR_REFINE)
+    direction(lanes, K, sc, res, wk, col, d)
     for l in range(L):
         a = min(1.0, 0.99 * wk.step[l])
         wk.step[l] = a if lanes.problem[l] >= 0 else 0.0
