@@ -364,12 +364,9 @@ def result_values(result) -> dict[str, Any]:
     The one definition of a row, for the plain path (:func:`solve_batch`) and the batched one
     (:mod:`.sweep_rows`): the peak found once; ``None`` where the grasp cannot hold.
     """
-    mvf, feasible_steps = result.solution.mvf_N, result.solution.feasible
-    k = result.kinematics
-    feasible = bool(feasible_steps.all())
-    first = None if feasible else float(k.t_s[np.flatnonzero(~feasible_steps)[0]])
+    mvf, k = result.solution.mvf_N, result.kinematics
+    feasible, first, final = result.feasible, result.first_infeasible_time_s, result.final_mvf_N
     peak = result.peak_index  # the first step within PEAK_TIE_RTOL of the largest MVF
-    final = float(mvf[-1])
     idx = curve_indices(len(mvf), peak)
     return {
         "ok": True,

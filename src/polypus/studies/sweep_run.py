@@ -95,7 +95,6 @@ def _worker_environ() -> dict:
     import dask
 
     environ = dict(dask.config.get("distributed.nanny.pre-spawn-environ", default={}) or {})
-    environ.pop("MALLOC_TRIM_THRESHOLD_", None)
     return environ | {"MALLOC_MMAP_THRESHOLD_": str(WORKER_MMAP_THRESHOLD_B),
                       "MALLOC_TRIM_THRESHOLD_": str(WORKER_TRIM_THRESHOLD_B)}
 
