@@ -30,8 +30,15 @@ DEFAULT_SAFETY_FACTOR = 2.0
 ATMOSPHERE_KPA = 101.325
 
 #: Solver used when none is named: "auto" is the compiled batched solver where it
-#: imports, else the reference (see :func:`polypus.mvf.registry.resolve_solver`).
+#: imports, else Clarabel (see :func:`polypus.mvf.registry.resolve_solver`).
 DEFAULT_SOLVER = "auto"
+#: Steps from which a job whose solver is "auto" compiles the fast solver's kernels when
+#: they are not compiled on this machine yet (:func:`polypus.mvf.registry.solver_for_job`);
+#: smaller jobs take Clarabel. Break-even: compiling the trajectory kernels costs about
+#: 28 s on an idle core (`python benchmarks/bench_solver.py`, "cold start"), Clarabel about
+#: 180 us a step along a trajectory (the paper scenarios: 4.5 s for 24,762 steps), so
+#: 28 s / 180 us = 155,000 steps.
+AUTO_COMPILE_MIN_STEPS = 150_000
 
 #: Contact model of the sizing commands (size, fastest, robust, worst-case) where neither the
 #: scenario nor --contact names one: the one that is not below the simulated onset (README, "Contact models").

@@ -150,6 +150,25 @@ def clear() -> int:
     return freed
 
 
+def compiled_here(dispatcher) -> bool:
+    """Whether numba's cache holds ``dispatcher``'s machine code for this processor and these sources.
+
+    True where some entry of its index has this machine's key (processor name
+    and features) and the function's current bytecode hash: the next call
+    loads instead of compiling (for a signature compiled before). False where
+    the index is missing, stale or unreadable, or this numba lacks the private
+    API read here (``Dispatcher._cache``, ``Cache._index_key``,
+    ``IndexDataCacheFile._load_index``): then nothing is known to be compiled.
+    """
+    try:
+        cache = dispatcher._cache
+        codegen = dispatcher.targetctx.codegen()
+        keys = cache._cache_file._load_index()
+        return any(key == cache._index_key(key[0], codegen) for key in keys)
+    except Exception:  # noqa: BLE001 -- any failure of the private API means "not known"
+        return False
+
+
 def _locator_class(caching):
     """A numba cache locator class built on ``caching._CacheLocator`` (numba is imported by then)."""
 

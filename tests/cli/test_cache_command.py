@@ -19,3 +19,20 @@ def test_cache_lists_the_digests_and_clear_removes_them(monkeypatch, tmp_path):
     assert cleared.exit_code == 0 and "2.0 MB" in cleared.output
     assert not (tmp_path / "polypus").exists()
     assert "0 digest(s)" in runner.invoke(app, ["cache"]).output
+
+
+def test_cache_compile_makes_the_kernels_ready():
+    from polypus.mvf.fast.readiness import kernels_compiled
+
+    done = runner.invoke(app, ["cache", "--compile"])
+    assert done.exit_code == 0, done.output
+    assert "the fast solver's kernels are ready" in done.output
+    assert kernels_compiled() and kernels_compiled(cold=True)
+
+
+def test_cache_compile_without_numba_is_an_input_error(monkeypatch):
+    from polypus.mvf import registry
+
+    monkeypatch.setattr(registry, "_fast_module", lambda: None)
+    refused = runner.invoke(app, ["cache", "--compile"])
+    assert refused.exit_code == 2 and "fast solver is not available" in refused.output

@@ -10,6 +10,7 @@ from rich.table import Table
 
 from ..defaults import DEFAULT_SOLVER, PROGRESS_CHUNK_STEPS
 from ..files.export import write_series_csv
+from ..mvf.registry import resolve_solver, solver_for_job
 from ..pipeline import prepare, solve_prepared
 from ..scenario.build import with_contact_model
 from ..scenario.files import builtin_names, load_scenario
@@ -52,8 +53,12 @@ def solve(
 ) -> None:
     """Minimum vacuum force along one scenario's trajectory."""
     spec = with_contact_model(load_scenario(scenario), contact)
+    prepared = prepare(spec, dt, time_scale)
+    used = solver_for_job(solver, len(prepared.wrench))
+    if not json_out:
+        _say_solver(solver, used, len(prepared.wrench))
     # The per-cup forces and binding flags are written only with --json / --out: only then the unique ones.
-    result = _solve_with_progress(prepare(spec, dt, time_scale), solver, unique_forces=json_out or out is not None)
+    result = _solve_with_progress(prepared, used, unique_forces=json_out or out is not None)
     summary = result.summary()
     if out is not None:
         from ..viz.plotting import plot_mvf  # matplotlib: only when a figure is written
@@ -68,6 +73,14 @@ def solve(
     if not result.feasible:
         fail(f"{spec.name}: the grasp cannot hold from t = {summary['first_infeasible_time_s']:.4f} s "
              "(no finite vacuum force balances the load)", EXIT_CANNOT_HOLD)
+
+
+def _say_solver(requested: str, used: str, steps: int) -> None:
+    """One line where "auto" took Clarabel because the fast kernels are not compiled on this machine."""
+    if requested == "auto" and used == "clarabel" and resolve_solver("auto") == "fast":
+        console.print(f"solver auto: Clarabel for these {steps:,} steps (the fast solver is not compiled on this "
+                      "machine and would take longer to compile; `polypus cache --compile` compiles it)",
+                      highlight=False, soft_wrap=True)
 
 
 def _print_solve_summary(name: str, s: dict) -> None:
@@ -97,6 +110,7 @@ def reproduce(
 
     with console.status("solving the paper's scenarios..."):
         results, rows = run_paper_scenarios(solver, contact)
+    _say_solver(solver, next(iter(results.values())).solver, sum(len(r.kinematics.t_s) for r in results.values()))
     table = Table("scenario", "quantity", "paper", "polypus", "difference", title="polypus vs the paper")
     for row in rows:
         fmt = lambda v: "-" if v is None else f"{v:.2f}"  # noqa: E731

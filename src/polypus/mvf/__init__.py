@@ -7,7 +7,8 @@
 
 from .problem import (MVFSolution, classify_contacts, conditioning, equilibrium_matrix, peak_step,
                       required_wrench, tangent_basis)
-from .registry import SOLVER_NAMES, check_mu, resolve_solver, solve_mvf, solve_mvf_many
+from .registry import SOLVER_NAMES, check_mu, resolve_solver, solve_mvf, solve_mvf_many, solver_for_job
 
 __all__ = ["MVFSolution", "SOLVER_NAMES", "check_mu", "classify_contacts", "conditioning", "equilibrium_matrix",
-           "peak_step", "required_wrench", "resolve_solver", "solve_mvf", "solve_mvf_many", "tangent_basis"]
+           "peak_step", "required_wrench", "resolve_solver", "solve_mvf", "solve_mvf_many",
+           "solver_for_job", "tangent_basis"]

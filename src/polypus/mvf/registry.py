@@ -5,7 +5,10 @@ Solvers (all with the same semantics, :class:`~polypus.mvf.problem.MVFSolution` 
 * ``"reference"`` -- CVXPY with Clarabel (:mod:`.reference`): slow and plain;
 * ``"clarabel"`` -- Clarabel called directly (:mod:`.clarabel`);
 * ``"fast"`` -- the compiled, batched, certified interior-point method (:mod:`.fast`);
-* ``"auto"`` -- ``"fast"`` where it imports (numba present), else ``"reference"``.
+* ``"auto"`` -- ``"fast"`` where it imports (numba present), else ``"clarabel"``;
+  for a job whose size is known, :func:`solver_for_job` takes ``"clarabel"``
+  also where the fast kernels are not compiled on this machine and the job is
+  too small to earn their compile back.
 
 The solvers above are the paper's (rigid) contact model. A ``contact`` other than
 that model (:class:`~polypus.contact.ContactSettings`) is solved by
@@ -19,7 +22,7 @@ from typing import Callable, Sequence
 import numpy as np
 
 from ..contact import ContactSettings, solve_contact
-from ..defaults import DEFAULT_SOLVER
+from ..defaults import AUTO_COMPILE_MIN_STEPS, DEFAULT_SOLVER
 from ..exceptions import CannotHoldError, InputError
 from .problem import MVFSolution
 
@@ -37,7 +40,7 @@ def _fast_module():
 
 
 def resolve_solver(name: str = DEFAULT_SOLVER) -> str:
-    """The concrete solver a name stands for: ``"auto"`` -> ``"fast"`` where available, else ``"reference"``.
+    """The concrete solver a name stands for: ``"auto"`` -> ``"fast"`` where available, else ``"clarabel"``.
 
     Raises
     ------
@@ -47,10 +50,28 @@ def resolve_solver(name: str = DEFAULT_SOLVER) -> str:
     if name not in SOLVER_NAMES:
         raise InputError(f"solver must be one of {', '.join(SOLVER_NAMES)}, got {name!r}")
     if name == "auto":
-        return "fast" if _fast_module() is not None else "reference"
+        return "fast" if _fast_module() is not None else "clarabel"
     if name == "fast" and _fast_module() is None:
-        raise InputError("solver: 'fast' is not available here (numba does not import); use 'reference'")
+        raise InputError("solver: 'fast' is not available here (numba does not import); use 'clarabel'")
     return name
+
+
+def solver_for_job(name: str, steps: int) -> str:
+    """The concrete solver for a job of ``steps`` MVF steps: :func:`resolve_solver`, with one more rule for "auto".
+
+    Where the fast solver's trajectory kernels are not compiled on this machine
+    (:func:`polypus.mvf.fast.readiness.kernels_compiled`), compiling them
+    costs about as much as :data:`~polypus.defaults.AUTO_COMPILE_MIN_STEPS`
+    steps of Clarabel; a smaller job takes Clarabel (certified the same way,
+    within its 1e-8 tolerances of the fast solver's answers) and leaves the
+    kernels uncompiled. A named solver is never changed.
+    """
+    concrete = resolve_solver(name)
+    if name != "auto" or concrete != "fast" or steps >= AUTO_COMPILE_MIN_STEPS:
+        return concrete
+    from .fast.readiness import kernels_compiled
+
+    return "fast" if kernels_compiled() else "clarabel"
 
 
 def _solver(name: str) -> Callable[..., MVFSolution]:

@@ -11,7 +11,7 @@ import numpy as np
 from ..contact.validation import paper_conclusions, validation_table
 from ..cups import load_catalogue
 from ..defaults import DEFAULT_SAFETY_FACTOR, DEFAULT_SOLVER, DEFAULT_VACUUM_KPA
-from ..mvf.registry import solve_mvf
+from ..mvf.registry import solve_mvf, solver_for_job
 from ..pipeline import ScenarioResult, prepare, solve_prepared
 from ..scenario.build import with_contact_model
 from ..scenario.files import builtin_names, load_scenario
@@ -101,11 +101,18 @@ def comparison_rows(prepared, result: ScenarioResult, solver: str) -> list[Compa
 def run_paper_scenarios(solver: str = DEFAULT_SOLVER,
                         contact: str | None = None) -> tuple[dict[str, ScenarioResult], list[ComparisonRow]]:
     """Solve every paper scenario (under the contact model ``contact``, default rigid); return the results
-    and the comparison table."""
+    and the comparison table.
+
+    The scenarios are solved by one solver, :func:`~polypus.mvf.registry.solver_for_job` of all their
+    steps (about 24,000): "auto" is the fast solver where its kernels are compiled on this machine, else
+    Clarabel (a compile would cost more than the job). Each result's ``solver`` names the one used.
+    """
     results: dict[str, ScenarioResult] = {}
     rows: list[ComparisonRow] = []
-    for name in paper_scenario_names():
-        prepared = prepare(with_contact_model(load_scenario(name), contact))
+    prepared_all = {name: prepare(with_contact_model(load_scenario(name), contact)) for name in paper_scenario_names()}
+    # One solver for the whole job (its size decides "auto" where the fast kernels are not compiled yet).
+    solver = solver_for_job(solver, sum(len(p.wrench) for p in prepared_all.values()))
+    for name, prepared in prepared_all.items():
         result = solve_prepared(prepared, solver, unique_forces=True)  # its CSVs carry the binding cups
         results[name] = result
         rows += comparison_rows(prepared, result, solver)

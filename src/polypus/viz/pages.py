@@ -96,7 +96,7 @@ def reproduce_report(results: dict, rows: Sequence, figures: Sequence[tuple[str,
         v = r["relative_difference"]
         r["relative_difference"] = "-" if v is None or not np.isfinite(v) else f"{100 * v:+.2f} %"
     columns = list(table[0]) if table else []
-    summary_columns = ["scenario", "feasible", "peak_mvf_N", "peak_time_s", "peak_theta_deg", "final_mvf_N", "steps"]
+    summary_columns = ["scenario", "feasible", "peak_mvf_N", "peak_time_s", "peak_theta_deg", "final_mvf_N", "steps", "solver"]
     summary = [[s[c] for c in summary_columns] for s in (r.summary() for r in results.values())]
     figs = [figure_html(Path(png).read_bytes(), caption) for caption, png in figures]
     sections = [("polypus against the paper", rows_table_html(columns, [[r[c] for c in columns] for r in table])),
