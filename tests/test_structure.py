@@ -25,7 +25,8 @@ HEAVY = {"trimesh", "scipy", "cvxpy", "clarabel", "matplotlib", "mpl_toolkits", 
          "tempfile", "tomli_w", "coacd"}
 #: polypus modules that wrap such a dependency and may be imported lazily for that reason.
 LAZY_POLYPUS = ("polypus.viz", "polypus.mvf.reference", "polypus.mvf.clarabel", "polypus.mvf.fast", "polypus.bench",
-                "polypus.studies.reproduce", "polypus.sim", "polypus.app", "polypus.robot", "polypus.contact")
+                "polypus.studies.reproduce", "polypus.studies.retime",
+                "polypus.studies.retime_report", "polypus.sim", "polypus.app", "polypus.robot", "polypus.contact")
 
 
 def _modules() -> dict[str, Path]:

@@ -68,3 +68,6 @@ ILL_CONDITIONED_RATIO = 1e-3
 
 #: Steps per chunk when a long solve reports its progress.
 PROGRESS_CHUNK_STEPS = 20_000
+
+#: Grid points along the moving parts of a path in ``polypus retime`` (TOPP-RA's discretisation).
+RETIME_GRID_POINTS = 500

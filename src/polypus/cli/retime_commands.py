@@ -10,10 +10,8 @@ from typing import Annotated, Optional
 
 import typer
 
-from ..defaults import DEFAULT_SAFETY_FACTOR, DEFAULT_SOLVER, DEFAULT_VACUUM_KPA
+from ..defaults import DEFAULT_SAFETY_FACTOR, DEFAULT_SOLVER, DEFAULT_VACUUM_KPA, RETIME_GRID_POINTS
 from ..scenario.files import load_scenario
-from ..studies.retime import DEFAULT_GRID_POINTS, retime as retime_path
-from ..studies.retime_report import compare, write_outputs
 from .common import CatalogueOpt, JsonOpt, SafetyOpt, ScenarioArg, SolverOpt, VacuumOpt, console, guarded, print_json
 from .sizing_commands import _sizing_inputs
 
@@ -30,12 +28,17 @@ def retime(
     json_out: JsonOpt = False,
     out: Annotated[Path, typer.Option("--out", help="folder for the retimed CSV, scenario, figure and JSON")]
     = Path("polypus-results"),
-    grid: Annotated[int, typer.Option("--grid", help="grid points along the path")] = DEFAULT_GRID_POINTS,
+    grid: Annotated[int, typer.Option("--grid", help="grid points along the path")] = RETIME_GRID_POINTS,
     vacuum_kpa: VacuumOpt = DEFAULT_VACUUM_KPA,
     catalogue: CatalogueOpt = None,
     solver: SolverOpt = DEFAULT_SOLVER,
 ) -> None:
     """Fastest timing of the scenario's path whose MVF stays within capacity / S (TOPP-RA)."""
+    # Imported here: the planner's compiled kernels import numba, which no other command but the fast
+    # solver's needs (`polypus --help` and a small `solve` or `reproduce` start without it).
+    from ..studies.retime import retime as retime_path
+    from ..studies.retime_report import compare, write_outputs
+
     cat, solver = _sizing_inputs(catalogue, vacuum_kpa, safety, solver)
     chosen = cat.get(cup)
     spec = load_scenario(scenario)

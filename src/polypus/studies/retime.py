@@ -44,7 +44,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..cups import Cup, check_safety_factor, check_vacuum_kPa
-from ..defaults import DEFAULT_SAFETY_FACTOR, DEFAULT_SOLVER, DEFAULT_VACUUM_KPA
+from ..defaults import DEFAULT_SAFETY_FACTOR, DEFAULT_SOLVER, DEFAULT_VACUUM_KPA, RETIME_GRID_POINTS
 from ..exceptions import CannotHoldError, InputError
 from ..geometry.bodies import Body
 from ..motion.kinematics import Kinematics
@@ -71,7 +71,7 @@ SPEED_CAP_RETRIES = 3
 #: Relative excess at an interval's middle that the repair removes (the O(Δ²) error of the grid below it).
 MIDPOINT_RTOL = 1e-4
 #: Default number of grid points along the moving parts of the path.
-DEFAULT_GRID_POINTS = 500
+DEFAULT_GRID_POINTS = RETIME_GRID_POINTS
 
 
 # --------------------------------------------------------------------- the path's rates

@@ -52,7 +52,6 @@ from ..exceptions import InputError, PolypusError
 from ..pipeline import solve_prepared
 from ..scenario.build import with_contact_model
 from .case_cache import CaseCache
-from .retime import retime
 from ..scenario.files import parse_scenario, read_scenario_toml
 
 #: Most points of an MVF curve stored per row (the curve is subsampled).
@@ -471,6 +470,8 @@ def cup_choice(spec: SweepSpec, base_dir: Path | None = None) -> CupChoice:
 
 def _retime_columns(case: Case, cups: CupChoice, solver: str) -> dict:
     """The time-optimal motion and total times of one case (:func:`polypus.studies.retime.retime`)."""
+    from .retime import retime  # its planner's kernels import numba: only a sweep with a retime column needs it
+
     spec = cups.retime
     try:
         r = retime(parse_scenario(case.data, f"case {case.index}"), cups.catalogue.get(spec.cup), cups.vacuum_kPa,
