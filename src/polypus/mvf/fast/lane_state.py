@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from typing import NamedTuple
 
 import numpy as np
@@ -98,8 +99,8 @@ def lane_workspace(K: int) -> tuple:
     """
     n = 1 + 3 * K
     L = LANES
-    f = lambda *shape: np.zeros(int(np.prod(shape)))  # noqa: E731
-    o = lambda *shape: np.ones(int(np.prod(shape)))  # noqa: E731
+    f = lambda *shape: np.zeros(math.prod(shape))  # noqa: E731  (math.prod: np.prod costs 4 us a call)
+    o = lambda *shape: np.ones(math.prod(shape))  # noqa: E731
     lanes = Lanes(f(n, 6, L), f(6, L), o(6, L), o(n, L), o(n, L), f(6, L),
                   np.ones(L), np.ones(L), np.full(L, -1, dtype=np.int64), np.zeros(L, dtype=np.int64))
     sc = Scaling(o(max(K, 1), 3, L), o(K + 1, L), o(K + 1, L), o(n, L), f(n, 6, L), f(6, 6, L), np.ones(L, dtype=np.bool_))
