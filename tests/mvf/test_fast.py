@@ -491,3 +491,33 @@ def test_reduced_geometries_of_recent_grasps_are_reused_and_unchanged():
     many = rng.normal(size=(geometry.RECENT_GRASPS + 10, 2, 3))
     geometry.reduce_geometry_many(many, many / np.linalg.norm(many, axis=2, keepdims=True), 0.5)
     assert len(geometry._RECENT) <= geometry.RECENT_GRASPS
+
+
+def test_a_step_no_kernel_certifies_is_solved_again_by_clarabel(monkeypatch, flat_cups):
+    """The kernels' MAX_ITER / NUMERICAL steps are re-solved by Clarabel, never guessed, and say so."""
+    from polypus.mvf.fast import api
+    from polypus.mvf.fast.constants import MAX_ITERATIONS, NUMERICAL
+
+    p_G, n_G = flat_cups
+    th = np.linspace(0.0, 1.2, 12)  # the box at rest, tilted (test_problem's closed form)
+    wrenches = [W * np.c_[np.sin(th), np.cos(th), np.zeros((12, 4))] for W in (49.0, 30.0, 10.0)]
+    plain = solve_mvf_fast_many(np.stack([p_G] * 3), np.stack([n_G] * 3), 0.5, wrenches, threads=1)
+    kernels = api.run_kernels
+
+    def failing(batch, *args, **kwargs):
+        X, Y, status, iters, path = kernels(batch, *args, **kwargs)
+        status[[5, 17]] = MAX_ITERATIONS, NUMERICAL  # grasp 0 step 5, grasp 1 step 5
+        X[[5, 17]] = np.nan
+        return X, Y, status, iters, path
+
+    monkeypatch.setattr(api, "run_kernels", failing)
+    sols = solve_mvf_fast_many(np.stack([p_G] * 3), np.stack([n_G] * 3), 0.5, wrenches, threads=1)
+    for g, step in ((0, 5), (1, 5)):
+        ref = solve_mvf_clarabel(p_G, n_G, 0.5, wrenches[g][step:step + 1])
+        assert sols[g].status[step] == f"{ref.status[0]} (clarabel fallback)"
+        assert sols[g].mvf_N[step] == pytest.approx(ref.mvf_N[0], rel=1e-12)
+        assert ref.feasible[0] and sols[g].feasible[step]
+    assert not any("fallback" in s for s in sols[2].status)
+    others = np.arange(12) != 5
+    assert np.array_equal(sols[0].mvf_N[others], plain[0].mvf_N[others])  # the certified steps untouched
+    assert np.array_equal(sols[2].mvf_N, plain[2].mvf_N)

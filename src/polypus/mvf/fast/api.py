@@ -10,7 +10,7 @@ import numpy as np
 from ..clarabel import solve_mvf_clarabel
 from ...defaults import BINDING_RTOL
 from ..problem import MVFSolution, classify_contacts
-from .constants import MAX_ITER, NUMERICAL, STATUS_NAMES
+from .constants import MAX_ITERATIONS, NUMERICAL, STATUS_NAMES
 from .drivers import CONTINUED, IPM, QR_REDONE, WARM, solve_chunk
 from .geometry import ReducedGeometry, reduce_geometry, reduce_geometry_many, shift_into_cone
 from .ipm import ipm_solve, ipm_work
@@ -164,13 +164,15 @@ def _to_solutions(batch: _Batch, X: np.ndarray, status: np.ndarray, wrenches: li
     # Unscaling and contact flags: one compiled loop, bit for bit the NumPy expressions of classify_contacts.
     mvf, feasible, normal, tangential, at_limit, at_zero = unscale_forces(
         np.ascontiguousarray(X), status, batch.bnorm, mu, BINDING_RTOL)
+    bad = (status == MAX_ITERATIONS) | (status == NUMERICAL)
+    any_bad = bool(bad.any())  # nearly never: then no search per grasp (5 us each)
     out, start = [], 0
     for rg, w in zip(geoms, wrenches):
         sl = slice(start, start + len(w))
         start += len(w)
         sol = MVFSolution(mvf[sl], feasible[sl], normal[sl], tangential[sl], at_limit[sl], at_zero[sl], names[sl])
-        failed = np.flatnonzero((status[sl] == MAX_ITER) | (status[sl] == NUMERICAL))
-        out.append(_clarabel_fallback(rg, sol, failed, w) if failed.size else sol)
+        failed = np.flatnonzero(bad[sl]) if any_bad else ()
+        out.append(_clarabel_fallback(rg, sol, failed, w) if len(failed) else sol)
     return out
 
 

@@ -24,8 +24,9 @@ JIT = dict(cache=True, error_model="numpy", nogil=True, fastmath={"contract"})
 #: arrays live in the caller, which holds its references throughout.
 KERNEL = dict(JIT, _nrt=False)
 
-#: Status codes returned by the kernels, and their names in ``MVFSolution.status``.
-OPTIMAL, INFEASIBLE, MAX_ITER, NUMERICAL, OPTIMAL_INACC, INFEAS_INACC, INCONSISTENT, ZERO = range(8)
+#: Status codes returned by the kernels, and their names in ``MVFSolution.status``
+#: (``MAX_ITERATIONS`` is the status; :data:`MAX_ITER` below, the iteration limit).
+OPTIMAL, INFEASIBLE, MAX_ITERATIONS, NUMERICAL, OPTIMAL_INACC, INFEAS_INACC, INCONSISTENT, ZERO = range(8)
 STATUS_NAMES = np.array(
     [
         "optimal",

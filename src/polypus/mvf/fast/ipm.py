@@ -22,7 +22,7 @@ import numba as nb
 import numpy as np
 
 from .cones import _apply_W, _lam_div, _max_step, _nt_scaling, _soc_margin
-from .constants import (INFEAS_INACC, INFEASIBLE, JIT, KERNEL, MAX_ITER, MAX_REFINE, NUMERICAL, OPTIMAL, OPTIMAL_INACC,
+from .constants import (INFEAS_INACC, INFEASIBLE, JIT, KERNEL, MAX_ITER, MAX_ITERATIONS, MAX_REFINE, NUMERICAL, OPTIMAL, OPTIMAL_INACC,
                         REFINE_RTOL, TOL_FEAS, TOL_GAP, TOL_INFEAS, TOL_REDUCED)
 from .linalg import (KktFactor, RefineWork, _matvec, _rmatvec, form_qr, kkt_factor, kkt_refine, kkt_solve, qr_kkt,
                      refine_work)
@@ -235,7 +235,7 @@ def ipm_solve(A, m, b, P_min, s_hat, y_hat, K, x, y, s, w, max_iter=MAX_ITER):
     cold_start(m, b, P_min, s_hat, y_hat, K, x, y, s)
     tau = 1.0
     kap = 1.0
-    status = MAX_ITER
+    status = MAX_ITERATIONS
     it = 0
     while True:
         pres, dres, by, rg, mu, xnorm = embedding_residuals(A, m, b, K, x, y, s, tau, kap, w.rp, w.rd)
