@@ -57,6 +57,14 @@ def test_solve_says_when_auto_took_clarabel(not_compiled):
     data = json.loads(runner.invoke(app, ["solve", "paper-box-T0.6", "--dt", "0.01", "--json"]).output)
     assert data["solver"] == "clarabel"
     fast = json.loads(runner.invoke(app, ["solve", "paper-box-T0.6", "--dt", "0.01", "--json", "--solver", "fast"]
-                                    ).output)
+                                    ).stdout)  # the note that the kernels compile is on stderr
     assert fast["solver"] == "fast"
     assert fast["peak_mvf_N"] == pytest.approx(data["peak_mvf_N"], rel=1e-7)  # the same program, either solver
+
+
+def test_a_command_says_when_the_fast_solver_is_about_to_compile(not_compiled):
+    said = runner.invoke(app, ["solve", "paper-box-T0.6", "--dt", "0.01", "--solver", "fast"])
+    assert said.exit_code == 0, said.output
+    assert "compiling the fast solver's kernels, once on this machine" in said.output
+    quiet = runner.invoke(app, ["solve", "paper-box-T0.6", "--dt", "0.01", "--solver", "clarabel"])
+    assert "compiling" not in quiet.output

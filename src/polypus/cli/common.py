@@ -45,6 +45,18 @@ def warn(message: str) -> None:
     Console(stderr=True).print(f"[bold yellow]warning:[/] {message}", highlight=False, soft_wrap=True)
 
 
+def note_compile(solver: str) -> None:
+    """One line on stderr where the fast solver is about to compile its kernels (once per machine)."""
+    if solver != "fast":
+        return
+    from ..mvf.fast.readiness import kernels_compiled
+
+    if not kernels_compiled():
+        Console(stderr=True).print("compiling the fast solver's kernels, once on this machine (about a minute; "
+                                   "`polypus cache --compile` does it ahead of a job)", highlight=False,
+                                   soft_wrap=True)
+
+
 def print_json(data: dict) -> None:
     sys.stdout.write(json.dumps(data, indent=2) + "\n")
 

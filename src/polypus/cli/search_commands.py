@@ -10,10 +10,12 @@ from rich.table import Table
 
 from ..defaults import DEFAULT_SOLVER, SIZING_CONTACT_MODEL
 from ..files.atomic import atomic_path
+from ..mvf.registry import resolve_solver
 from ..scenario.files import load_scenario
 from ..studies.search import distinct, search_grasps
 from ..scenario.build import with_contact_model
-from .common import EXIT_CANNOT_HOLD, ContactOpt, DtOpt, JsonOpt, ScenarioArg, SolverOpt, console, fail, guarded, print_json
+from .common import (EXIT_CANNOT_HOLD, ContactOpt, DtOpt, JsonOpt, ScenarioArg, SolverOpt, console, fail, guarded,
+                     note_compile, print_json)
 
 
 @guarded
@@ -36,6 +38,7 @@ def search(
     or --contact names one; --contact rigid ranks by the paper's model.
     """
     spec = with_contact_model(load_scenario(scenario), contact, SIZING_CONTACT_MODEL)
+    note_compile(resolve_solver(solver))
     with console.status(f"searching {spec.name}") as status:
         result = search_grasps(spec, candidates, forbid_face, min_cups, seed, solver, dt,
                                on_stage=lambda message: status.update(f"{spec.name}: {message}"))

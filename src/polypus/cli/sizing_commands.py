@@ -28,7 +28,7 @@ from ..studies.robust import robust as robust_scenario
 from ..studies.sizing import size as size_scenario
 from ..studies.uncertainty import load_uncertain, worst_case
 from .common import (EXIT_CANNOT_HOLD, CatalogueOpt, ContactOpt, DtOpt, JsonOpt, SafetyOpt, ScenarioArg, SolverOpt,
-                     VacuumOpt, console, fail, fmt_N, guarded, print_json)
+                     VacuumOpt, console, fail, fmt_N, guarded, note_compile, print_json)
 
 
 def _sizing_scenario(scenario: str, contact: Optional[str]):
@@ -39,7 +39,9 @@ def _sizing_scenario(scenario: str, contact: Optional[str]):
 def _sizing_inputs(catalogue: Optional[Path], vacuum_kpa: float, safety: float, solver: str):
     check_vacuum_kPa(vacuum_kpa, "--vacuum-kpa")
     check_safety_factor(safety)
-    return load_catalogue(catalogue), resolve_solver(solver)
+    solver = resolve_solver(solver)
+    note_compile(solver)
+    return load_catalogue(catalogue), solver
 
 
 @guarded

@@ -15,7 +15,7 @@ from ..pipeline import prepare, solve_prepared
 from ..scenario.build import with_contact_model
 from ..scenario.files import builtin_names, load_scenario
 from .common import (EXIT_CANNOT_HOLD, ContactOpt, DtOpt, JsonOpt, OutOpt, ScenarioArg, SolverOpt, console, fail, guarded,
-                     print_json, show_warnings)
+                     note_compile, print_json, show_warnings)
 
 
 @guarded
@@ -55,7 +55,9 @@ def solve(
     spec = with_contact_model(load_scenario(scenario), contact)
     prepared = prepare(spec, dt, time_scale)
     used = solver_for_job(solver, len(prepared.wrench))
-    if not json_out:
+    if json_out:
+        note_compile(used)  # on stderr: the standard output is the JSON
+    else:
         _say_solver(solver, used, len(prepared.wrench))
     # The per-cup forces and binding flags are written only with --json / --out: only then the unique ones.
     result = _solve_with_progress(prepared, used, unique_forces=json_out or out is not None)
@@ -76,7 +78,9 @@ def solve(
 
 
 def _say_solver(requested: str, used: str, steps: int) -> None:
-    """One line where "auto" took Clarabel because the fast kernels are not compiled on this machine."""
+    """One line where "auto" took Clarabel because the fast kernels are not compiled on this machine,
+    or where the fast solver is about to compile."""
+    note_compile(used)
     if requested == "auto" and used == "clarabel" and resolve_solver("auto") == "fast":
         console.print(f"solver auto: Clarabel for these {steps:,} steps (the fast solver is not compiled on this "
                       "machine and would take longer to compile; `polypus cache --compile` compiles it)",

@@ -9,9 +9,10 @@ import typer
 from rich.console import Console
 
 from ..files.resultstore import ResultStore
+from ..mvf.registry import resolve_solver
 from ..studies.sweep import SweepError, load_sweep
 from ..studies.sweep_run import open_client, progress_bar, run_sweep
-from .common import EXIT_INCOMPLETE, EXIT_INTERRUPTED, ContactOpt, console, fail, guarded
+from .common import EXIT_INCOMPLETE, EXIT_INTERRUPTED, ContactOpt, console, fail, guarded, note_compile
 
 
 @guarded
@@ -30,6 +31,7 @@ def sweep(
         raise SweepError(f"--workers must be >= 1, got {workers}")
     if batch_size is not None and batch_size < 1:
         raise SweepError(f"--batch-size must be >= 1, got {batch_size}")
+    note_compile(resolve_solver(spec.spec.solver))  # in each worker process, before its first batch
     try:
         client, cluster = open_client(scheduler, workers)
     except (OSError, TimeoutError) as exc:
