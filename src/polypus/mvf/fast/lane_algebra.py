@@ -40,37 +40,46 @@ CHOL_RTOL = 1e-13
 
 
 @nb.njit(**JIT)
-def _boundary_step(x0, x1, x2, d0, d1, d2):
-    """Largest ``a`` with ``x + a d`` in the Lorentz cone (``x`` interior), with selects."""
-    nx = math.sqrt(x1 * x1 + x2 * x2)
-    qc = (x0 - nx) * (x0 + nx)
-    qa = d0 * d0 - d1 * d1 - d2 * d2
-    qb = 2.0 * (x0 * d0 - x1 * d1 - x2 * d2)
-    disc = qb * qb - 4.0 * qa * qc
-    sq = math.sqrt(max(disc, 0.0))
-    qq = -0.5 * (qb + sq) if qb >= 0.0 else -0.5 * (qb - sq)
-    r1 = qq / qa
-    r2 = qc / qq
-    quad = qa != 0.0 and disc >= 0.0
-    a = np.inf
-    a = r1 if (quad and r1 > 0.0) else a
-    a = r2 if (quad and r2 > 0.0 and r2 < a) else a
-    a = -qc / qb if (qa == 0.0 and qb < 0.0) else a
-    a0 = -x0 / d0
-    return a0 if (d0 < 0.0 and a0 < a) else a
+def scaled_step(sc, du, dw, K, out):
+    """``out[l]``: largest ``a`` with ``lam + a du`` and ``lam + a dw`` both in the cones, every lane.
 
-
-@nb.njit(**JIT)
-def max_step(x, dx, K, out):
-    """``out[l]``: largest step keeping ``x + a dx`` in the cone, every lane."""
+    In the scaled space ``x + a dx`` is in the cone exactly when ``lam + a W dx``
+    is (``W`` maps the cone onto itself), and ``s + a ds`` exactly when
+    ``lam + a W^-1 ds`` is, so both steps share the base point ``lam`` (ECOS's
+    line search, Domahidi, Chu and Boyd 2013). With ``lb = lam / ln``,
+    ``ln = sqrt(det lam)``, the Lorentz boost ``T`` that takes ``lb`` to ``e``
+    keeps the cone, ``T d = (lb^T J d, d_1: - (lb^T J d + d_0) / (lb_0 + 1) lb_1:)``,
+    and ``e + a T d / ln`` is in the cone while ``a (||rho_1:|| - rho_0) <= 1``,
+    ``rho = T d / ln``. The largest inverse step over the cones, then one
+    division per lane: one square root per cone and direction, where the
+    roots of the quadratic ``det(x + a dx) = 0`` cost two square roots and
+    three divisions (``lb``, ``1 / ln`` and ``1 / (lb_0 + 1)`` come from
+    :func:`nt_scaling`).
+    """
     L = LANES
+    lb, lni, lc = sc.lb, sc.lni, sc.lc
     for l in range(L):
-        out[l] = -x[U(0 * L + l)] / dx[U(0 * L + l)] if dx[U(0 * L + l)] < 0.0 else np.inf
+        f = lni[U(0 * L + l)]
+        out[l] = max(max(-du[U(0 * L + l)] * f, -dw[U(0 * L + l)] * f), 0.0)
     for k in range(K):
         i = 1 + 3 * k
         for l in range(L):
-            a = _boundary_step(x[U(i * L + l)], x[U((i + 1) * L + l)], x[U((i + 2) * L + l)], dx[U(i * L + l)], dx[U((i + 1) * L + l)], dx[U((i + 2) * L + l)])
-            out[l] = min(out[l], a)
+            f = lni[U((k + 1) * L + l)]
+            c = lc[U(k * L + l)]
+            b0, b1, b2 = lb[U(i * L + l)], lb[U((i + 1) * L + l)], lb[U((i + 2) * L + l)]
+            d0, d1, d2 = du[U(i * L + l)], du[U((i + 1) * L + l)], du[U((i + 2) * L + l)]
+            t = b0 * d0 - b1 * d1 - b2 * d2
+            w = (t + d0) * c
+            r1, r2 = d1 - w * b1, d2 - w * b2
+            su = (math.sqrt(r1 * r1 + r2 * r2) - t) * f
+            d0, d1, d2 = dw[U(i * L + l)], dw[U((i + 1) * L + l)], dw[U((i + 2) * L + l)]
+            t = b0 * d0 - b1 * d1 - b2 * d2
+            w = (t + d0) * c
+            r1, r2 = d1 - w * b1, d2 - w * b2
+            sw = (math.sqrt(r1 * r1 + r2 * r2) - t) * f
+            out[l] = max(out[l], max(su, sw))
+    for l in range(L):
+        out[l] = 1.0 / out[l] if out[l] > 0.0 else np.inf
 
 
 @nb.njit(**JIT)
@@ -78,6 +87,7 @@ def nt_scaling(x, s, K, sc):
     """Nesterov-Todd scaling of every lane (see the single-problem kernel); ``sc.ok`` false on failure."""
     L = LANES
     v, e, ei, lam, ok = sc.v, sc.e, sc.ei, sc.lam, sc.ok
+    lb, lni, lc = sc.lb, sc.lni, sc.lc
     for l in range(L):
         x0 = x[U(0 * L + l)]
         s0 = s[U(0 * L + l)]
@@ -85,7 +95,9 @@ def nt_scaling(x, s, K, sc):
         e0 = math.sqrt(s0 / x0)
         e[U(0 * L + l)] = e0
         ei[U(0 * L + l)] = 1.0 / e0
-        lam[U(0 * L + l)] = math.sqrt(x0 * s0)
+        l0 = math.sqrt(x0 * s0)
+        lam[U(0 * L + l)] = l0
+        lni[U(0 * L + l)] = 1.0 / l0
     for k in range(K):
         i = 1 + 3 * k
         for l in range(L):
@@ -113,9 +125,13 @@ def nt_scaling(x, s, K, sc):
             e[U((k + 1) * L + l)] = ek
             ei[U((k + 1) * L + l)] = 1.0 / ek
             vx = v0 * a0 + v1 * a1 + v2 * a2
-            lam[U(i * L + l)] = ek * (2.0 * v0 * vx - a0)
-            lam[U((i + 1) * L + l)] = ek * (2.0 * v1 * vx + a1)
-            lam[U((i + 2) * L + l)] = ek * (2.0 * v2 * vx + a2)
+            l0, l1, l2 = ek * (2.0 * v0 * vx - a0), ek * (2.0 * v1 * vx + a1), ek * (2.0 * v2 * vx + a2)
+            lam[U(i * L + l)], lam[U((i + 1) * L + l)], lam[U((i + 2) * L + l)] = l0, l1, l2
+            # det lam = sqrt(det x det s): the normalised lam of scaled_step.
+            f = math.sqrt(isx * iss)
+            lni[U((k + 1) * L + l)] = f
+            lb[U(i * L + l)], lb[U((i + 1) * L + l)], lb[U((i + 2) * L + l)] = l0 * f, l1 * f, l2 * f
+            lc[U(k * L + l)] = 1.0 / (l0 * f + 1.0)
 
 
 @nb.njit(**JIT)

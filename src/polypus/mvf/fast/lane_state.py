@@ -44,6 +44,9 @@ class Scaling(NamedTuple):
     e: np.ndarray  # (K + 1, L) scale factors (index 0: the Fv >= 0 block)
     ei: np.ndarray  # (K + 1, L) their reciprocals (the kernels multiply, never divide, by e)
     lam: np.ndarray  # (n, L) scaled point W x = W^-1 s
+    lb: np.ndarray  # (n, L) lam / sqrt(det lam) per cone (the Fv block unused)
+    lni: np.ndarray  # (K + 1, L) 1 / sqrt(det lam) per cone (index 0: 1 / lam_0)
+    lc: np.ndarray  # (K, L) 1 / (lb_0 + 1) per cone
     B: np.ndarray  # (n, 6, L) W^-1 A^T, flat like A
     L: np.ndarray  # (6, 6, L) Cholesky factor of B B^T (+ pad), 1 / L_ii on the diagonal
     ok: np.ndarray  # (L,) bool: scaling and factorisation succeeded
@@ -78,7 +81,8 @@ class Work(NamedTuple):
     r3: np.ndarray  # (L,)
     g: np.ndarray  # (n, L) W^-1 r1
     q: np.ndarray  # (n, L) complementarity right-hand side, lam \ rc
-    Wdxa: np.ndarray  # (n, L) W dx of the affine direction
+    Wdx: np.ndarray  # (n, L) W dx of the last direction (the affine one in the corrector's right-hand side)
+    Wids: np.ndarray  # (n, L) W^-1 ds = q - W dx
     ds: np.ndarray  # (n, L) slack direction
     dkap: np.ndarray  # (L,)
     rk: np.ndarray  # (L,) kappa-tau complementarity right-hand side
@@ -87,7 +91,6 @@ class Work(NamedTuple):
     den: np.ndarray  # (L,) Schur complement of the dtau column
     kt: np.ndarray  # (L,) kappa / tau
     step: np.ndarray  # (L,) step length
-    step2: np.ndarray  # (L,)
 
 
 def lane_workspace(K: int) -> tuple:
@@ -103,9 +106,10 @@ def lane_workspace(K: int) -> tuple:
     o = lambda *shape: np.ones(math.prod(shape))  # noqa: E731
     lanes = Lanes(f(n, 6, L), f(6, L), o(6, L), o(n, L), o(n, L), f(6, L),
                   np.ones(L), np.ones(L), np.full(L, -1, dtype=np.int64), np.zeros(L, dtype=np.int64))
-    sc = Scaling(o(max(K, 1), 3, L), o(K + 1, L), o(K + 1, L), o(n, L), f(n, 6, L), f(6, 6, L), np.ones(L, dtype=np.bool_))
+    sc = Scaling(o(max(K, 1), 3, L), o(K + 1, L), o(K + 1, L), o(n, L), o(n, L), o(K + 1, L), o(max(K, 1), L),
+                 f(n, 6, L), f(6, 6, L), np.ones(L, dtype=np.bool_))
     res = Residuals(f(6, L), f(n, L), f(L), f(L), f(L), f(L), f(L), f(L))
     dirs = tuple(Direction(f(n, L), f(6, L), f(L)) for _ in range(2))  # the dtau column, the step
-    wk = Work(f(n, L), f(6, L), f(L), f(n, L), f(n, L), f(n, L), f(n, L), f(L), f(L), np.ones(L), f(L),
-              np.ones(L), f(L), f(L), f(L))
+    wk = Work(f(n, L), f(6, L), f(L), f(n, L), f(n, L), f(n, L), f(n, L), f(n, L), f(L), f(L), np.ones(L), f(L),
+              np.ones(L), f(L), f(L))
     return lanes, sc, res, dirs, wk

@@ -25,7 +25,7 @@ import numpy as np
 
 from .constants import INFEASIBLE, JIT, MAX_ITER, OPTIMAL, TOL_FEAS, TOL_GAP, TOL_INFEAS
 from .ipm import ipm_solve, ipm_work
-from .lane_algebra import apply_W, factor_normal, kkt_solve, max_step, normal_solve, nt_scaling
+from .lane_algebra import apply_W, factor_normal, kkt_solve, normal_solve, nt_scaling, scaled_step
 from .lane_state import FALLBACK, LANES, U
 
 L = LANES
@@ -212,21 +212,18 @@ def direction(lanes, K, sc, res, wk, col, d):
             r2[U(r * L + l)] = -eta[l] * res.rp[U(r * L + l)]
         r3[l] = -eta[l] * res.rg[l] - wk.rk[l] / lanes.tau[l]
     kkt_solve(lanes, K, sc, col, wk.den, r1, r2, r3, d, wk.g)
-    # Slack and kappa directions, step to the boundary.
-    A, ds = lanes.A, wk.ds
+    # The slack direction from the linearised complementarity W dx + W^-1 ds = q,
+    # the step to the boundary in the scaled space.
+    Wdx, Wids = wk.Wdx, wk.Wids
+    apply_W(d.dx, Wdx, K, sc, False)
     for j in range(n):
         for l in range(L):
-            t = -eta[l] * res.rd[U(j * L + l)]
-            for r in range(6):
-                t -= A[U((j * 6 + r) * L + l)] * d.dy[U(r * L + l)]
-            ds[U(j * L + l)] = t
+            Wids[U(j * L + l)] = wk.q[U(j * L + l)] - Wdx[U(j * L + l)]
     for l in range(L):
-        ds[U(0 * L + l)] += d.dtau[l]
         wk.dkap[l] = (wk.rk[l] - lanes.kap[l] * d.dtau[l]) / lanes.tau[l]
-    max_step(lanes.x, d.dx, K, wk.step)
-    max_step(lanes.s, ds, K, wk.step2)
+    scaled_step(sc, Wdx, Wids, K, wk.step)
     for l in range(L):
-        a = min(wk.step[l], wk.step2[l])
+        a = wk.step[l]
         a = min(a, -lanes.tau[l] / d.dtau[l]) if d.dtau[l] < 0.0 else a
         a = min(a, -lanes.kap[l] / wk.dkap[l]) if wk.dkap[l] < 0.0 else a
         wk.step[l] = a
@@ -267,9 +264,8 @@ def iterate(lanes, K, sc, res, dirs, wk):
     for l in range(L):
         a = min(1.0, wk.step[l])
         wk.sigma[l] = (1.0 - a) ** 3
-    apply_W(d.dx, wk.Wdxa, K, sc, False)
     # Mehrotra corrector: q = lam \ (-lam o lam + sigma mu e - (W dx_a) o (W^-1 ds_a)).
-    mu, sigma, Wd = res.mu, wk.sigma, wk.Wdxa
+    mu, sigma, Wd = res.mu, wk.sigma, wk.Wdx
     for l in range(L):
         wk.eta[l] = 1.0 - sigma[l]
         l0 = lam[U(0 * L + l)]
@@ -296,6 +292,7 @@ def iterate(lanes, K, sc, res, dirs, wk):
         a = min(1.0, 0.99 * wk.step[l])
         wk.step[l] = a if lanes.problem[l] >= 0 else 0.0
     x, s, y, ds = lanes.x, lanes.s, lanes.y, wk.ds
+    apply_W(wk.Wids, ds, K, sc, False)
     for j in range(n):
         for l in range(L):
             x[U(j * L + l)] += wk.step[l] * d.dx[U(j * L + l)]
