@@ -61,8 +61,10 @@ class Residuals(NamedTuple):
     mu: np.ndarray  # (L,) complementarity
     pres: np.ndarray  # (L,) max |rp|
     dres: np.ndarray  # (L,) max |rd|
+    cert: np.ndarray  # (L,) max |rd_j| over j > 0 (the infeasibility certificate's residual, with rd_0 + tau)
     by: np.ndarray  # (L,) b^T y
     xnorm: np.ndarray  # (L,) max |x|
+    code: np.ndarray  # (L,) termination test: a status code, -1 to go on
 
 
 class Direction(NamedTuple):
@@ -108,7 +110,7 @@ def lane_workspace(K: int) -> tuple:
                   np.ones(L), np.ones(L), np.full(L, -1, dtype=np.int64), np.zeros(L, dtype=np.int64))
     sc = Scaling(o(max(K, 1), 3, L), o(K + 1, L), o(K + 1, L), o(n, L), o(n, L), o(K + 1, L), o(max(K, 1), L),
                  f(n, 6, L), f(6, 6, L), np.ones(L, dtype=np.bool_))
-    res = Residuals(f(6, L), f(n, L), f(L), f(L), f(L), f(L), f(L), f(L))
+    res = Residuals(f(6, L), f(n, L), f(L), f(L), f(L), f(L), f(L), f(L), f(L), np.full(L, -1, dtype=np.int64))
     dirs = tuple(Direction(f(n, L), f(6, L), f(L)) for _ in range(2))  # the dtau column, the step
     wk = Work(f(n, L), f(6, L), f(L), f(n, L), f(n, L), f(n, L), f(n, L), f(n, L), f(L), f(L), np.ones(L), f(L),
               np.ones(L), f(L), f(L))

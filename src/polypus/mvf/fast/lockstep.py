@@ -35,16 +35,17 @@ START_MARGIN = 0.01
 
 @nb.njit(**JIT)
 def residuals(lanes, K, res, lo, hi):
-    """Residuals of the embedding in lanes ``lo:hi``."""
+    """Residuals of the embedding in lanes ``lo:hi``, and their status codes (:func:`status_codes`)."""
     A, b, x, y, s, tau, kap = lanes.A, lanes.b, lanes.x, lanes.y, lanes.s, lanes.tau, lanes.kap
     rp, rd = res.rp, res.rd
     n = 1 + 3 * K
-    pres, dres, by, xs, xn = res.pres, res.dres, res.by, res.rg, res.xnorm
+    pres, dres, cres, by, xs, xn = res.pres, res.dres, res.cert, res.by, res.rg, res.xnorm
     for l in range(lo, hi):
         by[U(l)] = 0.0
         xs[U(l)] = 0.0
         xn[U(l)] = 0.0
         dres[U(l)] = 0.0
+        cres[U(l)] = 0.0
         pres[U(l)] = 0.0
         for r in range(6):
             rp[U(r * L + l)] = -b[U(r * L + l)] * tau[U(l)]
@@ -61,32 +62,38 @@ def residuals(lanes, K, res, lo, hi):
             xs[U(l)] += xj * s[U(j * L + l)]
             xn[U(l)] = max(xn[U(l)], abs(xj))
             dres[U(l)] = max(dres[U(l)], abs(t))
+            cres[U(l)] = max(cres[U(l)], abs(t)) if j > 0 else cres[U(l)]
     for l in range(lo, hi):
         for r in range(6):
             pres[U(l)] = max(pres[U(l)], abs(rp[U(r * L + l)]))
         res.mu[U(l)] = (xs[U(l)] + tau[U(l)] * kap[U(l)]) / (K + 2.0)
         res.rg[U(l)] = x[U(0 * L + l)] - by[U(l)] + kap[U(l)]
+    status_codes(lanes, res, lo, hi)
 
 
 @nb.njit(**JIT)
-def lane_status(lanes, res, l, n):
-    """Termination test of lane ``l`` (that of the single-problem kernel); -1 to go on."""
-    tl = lanes.tau[l]
-    pcost = lanes.x[U(0 * L + l)] / tl
-    by = res.by[l]
-    gap = abs(pcost - by / tl)
-    if (res.pres[l] / tl <= TOL_FEAS * (1.0 + res.xnorm[l] / tl) and res.dres[l] / tl <= TOL_FEAS
-            and gap <= TOL_GAP * max(1.0, abs(pcost))):
-        return OPTIMAL
-    if by > 0.0:
-        cert = 0.0
-        for j in range(n):
-            cert = max(cert, abs(res.rd[U(j * L + l)] + (tl if j == 0 else 0.0)))
-        if cert <= TOL_INFEAS * by:
-            return INFEASIBLE
-    if lanes.iters[l] >= MAX_ITER:
-        return FALLBACK
-    return -1
+def status_codes(lanes, res, lo, hi):
+    """``res.code``: the termination test of each lane in ``lo:hi`` (that of the single-problem kernel); -1 to go on.
+
+    Every lane at once, lanes innermost (the scalar test lane by lane, with
+    its divisions and the pass over ``rd`` for the certificate, cost about a
+    tenth of an iteration per problem). The certificate's ``max_j |rd_j + tau e_0,j|``
+    is ``max(res.cert, |rd_0 + tau|)``, ``res.cert`` being ``max_{j>0} |rd_j|``
+    from :func:`residuals`.
+    """
+    code, cres, tau = res.code, res.cert, lanes.tau
+    for l in range(lo, hi):
+        tl = tau[U(l)]
+        pcost = lanes.x[U(0 * L + l)] / tl
+        by = res.by[U(l)]
+        gap = abs(pcost - by / tl)
+        opt = ((res.pres[U(l)] / tl <= TOL_FEAS * (1.0 + res.xnorm[U(l)] / tl)) & (res.dres[U(l)] / tl <= TOL_FEAS)
+               & (gap <= TOL_GAP * max(1.0, abs(pcost))))
+        cert = max(cres[U(l)], abs(res.rd[U(0 * L + l)] + tl))
+        infeasible = (by > 0.0) & (cert <= TOL_INFEAS * by)
+        c = FALLBACK if lanes.iters[U(l)] >= MAX_ITER else -1
+        c = INFEASIBLE if infeasible else c
+        code[U(l)] = OPTIMAL if opt else c
 
 
 @nb.njit(**JIT)
@@ -197,7 +204,7 @@ def direction(lanes, K, sc, res, wk, col, d):
     10^4-problem agreement set) and cost a KKT residual and a fifth solve per
     iteration; without it the QR kernel redid 5 of those 10^4 problems instead
     of 1. Every answer is still accepted only by the termination tests of
-    :func:`lane_status` (the same 1e-10 tests as :mod:`.ipm`), or redone by
+    :func:`status_codes` (the same 1e-10 tests as :mod:`.ipm`), or redone by
     the QR kernel.
     """
     n = 1 + 3 * K
@@ -308,7 +315,6 @@ def iterate(lanes, K, sc, res, dirs, wk):
 @nb.njit(**JIT)
 def solve_lanes(lanes, sc, res, dirs, wk, K, steps, todo, out):
     """Solve problems ``todo`` in lock-step; ``status`` is ``FALLBACK`` where the QR kernel must redo one."""
-    n = 1 + 3 * K
     L = LANES
     nxt = 0
     while True:
@@ -323,7 +329,7 @@ def solve_lanes(lanes, sc, res, dirs, wk, K, steps, todo, out):
                     nxt += 1
                     load_lane(lanes, l, t, K, steps)
                     residuals(lanes, K, res, l, l + 1)
-                code = lane_status(lanes, res, l, n)
+                code = res.code[l]
                 if code == -1:
                     busy += 1
                     break
