@@ -33,6 +33,24 @@ L = LANES
 START_MARGIN = 0.01
 
 
+@nb.njit(inline="always", **JIT)
+def _dual_entry(lanes, res, j, l):
+    """Column ``j`` of lane ``l`` in :func:`residuals`: its terms of ``rp``, ``rd_j`` and the running sums and maxima."""
+    A, x, y, s = lanes.A, lanes.x, lanes.y, lanes.s
+    rp, cres = res.rp, res.cert
+    xj = x[U(j * L + l)]
+    t = s[U(j * L + l)]
+    for r in range(6):
+        rp[U(r * L + l)] += A[U((j * 6 + r) * L + l)] * xj
+        t += A[U((j * 6 + r) * L + l)] * y[U(r * L + l)]
+    t = t - lanes.tau[U(l)] if j == 0 else t
+    res.rd[U(j * L + l)] = t
+    res.rg[U(l)] += xj * s[U(j * L + l)]
+    res.xnorm[U(l)] = max(res.xnorm[U(l)], abs(xj))
+    res.dres[U(l)] = max(res.dres[U(l)], abs(t))
+    cres[U(l)] = max(cres[U(l)], abs(t)) if j > 0 else cres[U(l)]
+
+
 @nb.njit(**JIT)
 def residuals(lanes, K, res, lo, hi):
     """Residuals of the embedding in lanes ``lo:hi``, and their status codes (:func:`status_codes`)."""
@@ -40,6 +58,7 @@ def residuals(lanes, K, res, lo, hi):
     rp, rd = res.rp, res.rd
     n = 1 + 3 * K
     pres, dres, cres, by, xs, xn = res.pres, res.dres, res.cert, res.by, res.rg, res.xnorm
+    # rp = A x - b tau, rd = A^T y + s - c tau, x^T s, max |x|, max |rd| in one pass over A.
     for l in range(lo, hi):
         by[U(l)] = 0.0
         xs[U(l)] = 0.0
@@ -50,19 +69,13 @@ def residuals(lanes, K, res, lo, hi):
         for r in range(6):
             rp[U(r * L + l)] = -b[U(r * L + l)] * tau[U(l)]
             by[U(l)] += b[U(r * L + l)] * y[U(r * L + l)]
-    for j in range(n):
-        for l in range(lo, hi):
-            xj = x[U(j * L + l)]
-            t = s[U(j * L + l)]
-            for r in range(6):
-                rp[U(r * L + l)] += A[U((j * 6 + r) * L + l)] * xj
-                t += A[U((j * 6 + r) * L + l)] * y[U(r * L + l)]
-            t = t - tau[U(l)] if j == 0 else t
-            rd[U(j * L + l)] = t
-            xs[U(l)] += xj * s[U(j * L + l)]
-            xn[U(l)] = max(xn[U(l)], abs(xj))
-            dres[U(l)] = max(dres[U(l)], abs(t))
-            cres[U(l)] = max(cres[U(l)], abs(t)) if j > 0 else cres[U(l)]
+    if hi - lo == 1:  # one new lane: no lane loop (its set-up per column costs more than the column)
+        for j in range(n):
+            _dual_entry(lanes, res, j, lo)
+    else:
+        for j in range(n):
+            for l in range(lo, hi):
+                _dual_entry(lanes, res, j, l)
     for l in range(lo, hi):
         for r in range(6):
             pres[U(l)] = max(pres[U(l)], abs(rp[U(r * L + l)]))
@@ -194,7 +207,7 @@ def store_lane(lanes, l, code, out):
 
 
 @nb.njit(**JIT)
-def direction(lanes, K, sc, res, wk, col, d):
+def direction(lanes, K, sc, res, wk, col, d, dual_row):
     """Predictor or corrector direction ``d``, unrefined.
 
     The predictor only sets the centring ``sigma`` and the second-order term
@@ -206,6 +219,19 @@ def direction(lanes, K, sc, res, wk, col, d):
     of 1. Every answer is still accepted only by the termination tests of
     :func:`status_codes` (the same 1e-10 tests as :mod:`.ipm`), or redone by
     the QR kernel.
+
+    The step to the boundary is taken in the scaled space (see
+    :func:`.lane_algebra.scaled_step`), from ``W dx`` and ``W^-1 ds``. The
+    reduced system holds ``-W^2 dx + A^T dy = r1 + c dtau`` with
+    ``r1 = -eta rd - W q``, so the slack direction of the dual row,
+    ``ds = -eta rd - A^T dy + c dtau``, is ``W (q - W dx)`` up to rounding:
+    the linearised complementarity ``W dx + W^-1 ds = q``. The predictor,
+    whose slack direction enters only the step and the corrector's
+    second-order term, takes ``W^-1 ds = q - W dx`` (no pass over ``A``);
+    the corrector (``dual_row``), whose ``ds`` moves the iterate, takes it
+    from the dual row, which the update then keeps exact to rounding: from
+    the complementarity row instead, the dual residual lagged and the QR
+    kernel redid 18 of the 10^4 agreement problems instead of 4.
     """
     n = 1 + 3 * K
     L = LANES
@@ -223,9 +249,21 @@ def direction(lanes, K, sc, res, wk, col, d):
     # the step to the boundary in the scaled space.
     Wdx, Wids = wk.Wdx, wk.Wids
     apply_W(d.dx, Wdx, K, sc, False)
-    for j in range(n):
+    if dual_row:
+        A, ds = lanes.A, wk.ds
+        for j in range(n):
+            for l in range(L):
+                t = -eta[l] * res.rd[U(j * L + l)]
+                for r in range(6):
+                    t -= A[U((j * 6 + r) * L + l)] * d.dy[U(r * L + l)]
+                ds[U(j * L + l)] = t
         for l in range(L):
-            Wids[U(j * L + l)] = wk.q[U(j * L + l)] - Wdx[U(j * L + l)]
+            ds[U(0 * L + l)] += d.dtau[l]
+        apply_W(ds, Wids, K, sc, True)
+    else:
+        for j in range(n):
+            for l in range(L):
+                Wids[U(j * L + l)] = wk.q[U(j * L + l)] - Wdx[U(j * L + l)]
     for l in range(L):
         wk.dkap[l] = (wk.rk[l] - lanes.kap[l] * d.dtau[l]) / lanes.tau[l]
     scaled_step(sc, Wdx, Wids, K, wk.step)
@@ -267,7 +305,7 @@ def iterate(lanes, K, sc, res, dirs, wk):
     for l in range(L):
         wk.eta[l] = 1.0
         wk.rk[l] = -lanes.tau[l] * lanes.kap[l]
-    direction(lanes, K, sc, res, wk, col, d)
+    direction(lanes, K, sc, res, wk, col, d, False)
     for l in range(L):
         a = min(1.0, wk.step[l])
         wk.sigma[l] = (1.0 - a) ** 3
@@ -294,12 +332,11 @@ def iterate(lanes, K, sc, res, dirs, wk):
             il0 = 1.0 / l0
             q[U((i + 1) * L + l)] = (c1 - q0 * l1) * il0
             q[U((i + 2) * L + l)] = (c2 - q0 * l2) * il0
-    direction(lanes, K, sc, res, wk, col, d)
+    direction(lanes, K, sc, res, wk, col, d, True)
     for l in range(L):
         a = min(1.0, 0.99 * wk.step[l])
         wk.step[l] = a if lanes.problem[l] >= 0 else 0.0
     x, s, y, ds = lanes.x, lanes.s, lanes.y, wk.ds
-    apply_W(wk.Wids, ds, K, sc, False)
     for j in range(n):
         for l in range(L):
             x[U(j * L + l)] += wk.step[l] * d.dx[U(j * L + l)]
