@@ -33,24 +33,6 @@ L = LANES
 START_MARGIN = 0.01
 
 
-@nb.njit(inline="always", **JIT)
-def _dual_entry(lanes, res, j, l):
-    """Column ``j`` of lane ``l`` in :func:`residuals`: its terms of ``rp``, ``rd_j`` and the running sums and maxima."""
-    A, x, y, s = lanes.A, lanes.x, lanes.y, lanes.s
-    rp, cres = res.rp, res.cert
-    xj = x[U(j * L + l)]
-    t = s[U(j * L + l)]
-    for r in range(6):
-        rp[U(r * L + l)] += A[U((j * 6 + r) * L + l)] * xj
-        t += A[U((j * 6 + r) * L + l)] * y[U(r * L + l)]
-    t = t - lanes.tau[U(l)] if j == 0 else t
-    res.rd[U(j * L + l)] = t
-    res.rg[U(l)] += xj * s[U(j * L + l)]
-    res.xnorm[U(l)] = max(res.xnorm[U(l)], abs(xj))
-    res.dres[U(l)] = max(res.dres[U(l)], abs(t))
-    cres[U(l)] = max(cres[U(l)], abs(t)) if j > 0 else cres[U(l)]
-
-
 @nb.njit(**JIT)
 def residuals(lanes, K, res, lo, hi):
     """Residuals of the embedding in lanes ``lo:hi``, and their status codes (:func:`status_codes`)."""
@@ -69,13 +51,19 @@ def residuals(lanes, K, res, lo, hi):
         for r in range(6):
             rp[U(r * L + l)] = -b[U(r * L + l)] * tau[U(l)]
             by[U(l)] += b[U(r * L + l)] * y[U(r * L + l)]
-    if hi - lo == 1:  # one new lane: no lane loop (its set-up per column costs more than the column)
-        for j in range(n):
-            _dual_entry(lanes, res, j, lo)
-    else:
-        for j in range(n):
-            for l in range(lo, hi):
-                _dual_entry(lanes, res, j, l)
+    for j in range(n):
+        for l in range(lo, hi):
+            xj = x[U(j * L + l)]
+            t = s[U(j * L + l)]
+            for r in range(6):
+                rp[U(r * L + l)] += A[U((j * 6 + r) * L + l)] * xj
+                t += A[U((j * 6 + r) * L + l)] * y[U(r * L + l)]
+            t = t - tau[U(l)] if j == 0 else t
+            rd[U(j * L + l)] = t
+            xs[U(l)] += xj * s[U(j * L + l)]
+            xn[U(l)] = max(xn[U(l)], abs(xj))
+            dres[U(l)] = max(dres[U(l)], abs(t))
+            cres[U(l)] = max(cres[U(l)], abs(t)) if j > 0 else cres[U(l)]
     for l in range(lo, hi):
         for r in range(6):
             pres[U(l)] = max(pres[U(l)], abs(rp[U(r * L + l)]))
