@@ -351,20 +351,26 @@ def _cholesky(sc):
 
 
 @nb.njit(**JIT)
-def normal_solve(lanes, K, sc, r1, r2, d, g):
-    """``-W^2 dx + A^T dy = r1``, ``A dx = r2`` in every lane.
+def normal_solve(lanes, K, sc, r1, r2, d, g, col, pair):
+    """``-W^2 dx + A^T dy = r1``, ``A dx = r2`` in every lane; with ``pair`` also the ``dtau`` column ``col``.
 
     ``M dy = r2 + B^T-weighted (W^-1 r1)`` and ``dx = W^-1 (B dy - W^-1 r1)``;
-    ``g`` receives ``W^-1 r1``.
+    ``g`` receives ``W^-1 r1``. The column solves ``r1 = c = e_0``,
+    ``r2 = b``: its ``W^-1 r1`` is ``1 / e_0`` on the ``Fv`` entry alone, so it
+    adds nothing to the cones' terms of the right-hand side, and its
+    back-substitution shares the predictor's pass over ``B``.
     """
-    B, Lf, v, ei = sc.B, sc.L, sc.v, sc.ei
-    dx, dy = d.dx, d.dy
+    B, Lf, v, ei, b = sc.B, sc.L, sc.v, sc.ei, lanes.b
+    dx, dy, cx, cy = d.dx, d.dy, col.dx, col.dy
     L = LANES
     for l in range(L):
-        g0 = r1[U(0 * L + l)] * ei[U(0 * L + l)]
+        f = ei[U(0 * L + l)]
+        g0 = r1[U(0 * L + l)] * f
         g[U(0 * L + l)] = g0
         for r in range(6):
             dy[U(r * L + l)] = r2[U(r * L + l)] + B[U((0 * 6 + r) * L + l)] * g0
+            if pair:
+                cy[U(r * L + l)] = b[U(r * L + l)] + B[U((0 * 6 + r) * L + l)] * f
     for k in range(K):
         i = 1 + 3 * k
         for l in range(L):
@@ -378,6 +384,50 @@ def normal_solve(lanes, K, sc, r1, r2, d, g):
             g[U(i * L + l)], g[U((i + 1) * L + l)], g[U((i + 2) * L + l)] = g0, g1, g2
             for r in range(6):
                 dy[U(r * L + l)] += B[U((i * 6 + r) * L + l)] * g0 + B[U(((i + 1) * 6 + r) * L + l)] * g1 + B[U(((i + 2) * 6 + r) * L + l)] * g2
+    _triangular_solves(Lf, dy)
+    if pair:
+        _triangular_solves(Lf, cy)
+    for l in range(L):
+        u0 = -g[U(0 * L + l)]
+        w0 = -ei[U(0 * L + l)]
+        for r in range(6):
+            u0 += B[U((0 * 6 + r) * L + l)] * dy[U(r * L + l)]
+            w0 += B[U((0 * 6 + r) * L + l)] * cy[U(r * L + l)]
+        dx[U(0 * L + l)] = u0 * ei[U(0 * L + l)]
+        if pair:
+            cx[U(0 * L + l)] = w0 * ei[U(0 * L + l)]
+    for k in range(K):
+        i = 1 + 3 * k
+        for l in range(L):
+            u0, u1, u2 = -g[U(i * L + l)], -g[U((i + 1) * L + l)], -g[U((i + 2) * L + l)]
+            w0, w1, w2 = 0.0, 0.0, 0.0
+            for r in range(6):
+                yr = dy[U(r * L + l)]
+                u0 += B[U((i * 6 + r) * L + l)] * yr
+                u1 += B[U(((i + 1) * 6 + r) * L + l)] * yr
+                u2 += B[U(((i + 2) * 6 + r) * L + l)] * yr
+                if pair:
+                    yr = cy[U(r * L + l)]
+                    w0 += B[U((i * 6 + r) * L + l)] * yr
+                    w1 += B[U(((i + 1) * 6 + r) * L + l)] * yr
+                    w2 += B[U(((i + 2) * 6 + r) * L + l)] * yr
+            f = ei[U((k + 1) * L + l)]
+            v0, v1, v2 = v[U((k * 3 + 0) * L + l)], -v[U((k * 3 + 1) * L + l)], -v[U((k * 3 + 2) * L + l)]
+            vu = v0 * u0 + v1 * u1 + v2 * u2
+            dx[U(i * L + l)] = f * (2.0 * v0 * vu - u0)
+            dx[U((i + 1) * L + l)] = f * (2.0 * v1 * vu + u1)
+            dx[U((i + 2) * L + l)] = f * (2.0 * v2 * vu + u2)
+            if pair:
+                vu = v0 * w0 + v1 * w1 + v2 * w2
+                cx[U(i * L + l)] = f * (2.0 * v0 * vu - w0)
+                cx[U((i + 1) * L + l)] = f * (2.0 * v1 * vu + w1)
+                cx[U((i + 2) * L + l)] = f * (2.0 * v2 * vu + w2)
+
+
+@nb.njit(**JIT)
+def _triangular_solves(Lf, dy):
+    """``dy = M^-1 dy`` from the factor (``1 / L_ii`` on its diagonal), every lane."""
+    L = LANES
     for l in range(L):
         y0 = dy[U(0 * L + l)]
         y1 = dy[U(1 * L + l)]
@@ -403,35 +453,25 @@ def normal_solve(lanes, K, sc, r1, r2, d, g):
         dy[U(3 * L + l)] = y3
         dy[U(4 * L + l)] = y4
         dy[U(5 * L + l)] = y5
-    for l in range(L):
-        u0 = -g[U(0 * L + l)]
-        for r in range(6):
-            u0 += B[U((0 * 6 + r) * L + l)] * dy[U(r * L + l)]
-        dx[U(0 * L + l)] = u0 * ei[U(0 * L + l)]
-    for k in range(K):
-        i = 1 + 3 * k
-        for l in range(L):
-            u0, u1, u2 = -g[U(i * L + l)], -g[U((i + 1) * L + l)], -g[U((i + 2) * L + l)]
-            for r in range(6):
-                yr = dy[U(r * L + l)]
-                u0 += B[U((i * 6 + r) * L + l)] * yr
-                u1 += B[U(((i + 1) * 6 + r) * L + l)] * yr
-                u2 += B[U(((i + 2) * 6 + r) * L + l)] * yr
-            f = ei[U((k + 1) * L + l)]
-            v0, v1, v2 = v[U((k * 3 + 0) * L + l)], -v[U((k * 3 + 1) * L + l)], -v[U((k * 3 + 2) * L + l)]
-            vu = v0 * u0 + v1 * u1 + v2 * u2
-            dx[U(i * L + l)] = f * (2.0 * v0 * vu - u0)
-            dx[U((i + 1) * L + l)] = f * (2.0 * v1 * vu + u1)
-            dx[U((i + 2) * L + l)] = f * (2.0 * v2 * vu + u2)
 
 
 @nb.njit(**JIT)
-def kkt_solve(lanes, K, sc, col, den, r1, r2, r3, d, g):
-    """The reduced KKT system of the embedding (the ``dtau`` column ``col`` eliminated)."""
-    normal_solve(lanes, K, sc, r1, r2, d, g)
+def kkt_solve(lanes, K, sc, col, den, r1, r2, r3, d, g, kt, pair):
+    """The reduced KKT system of the embedding (the ``dtau`` column ``col`` eliminated).
+
+    With ``pair`` the column is solved too (:func:`normal_solve`), and its
+    Schur complement ``den = c^T dx1 - kappa / tau - b^T dy1`` formed (``kt``: ``kappa / tau``).
+    """
+    normal_solve(lanes, K, sc, r1, r2, d, g, col, pair)
     b, dx, dy, dtau = lanes.b, d.dx, d.dy, d.dtau
     n = 1 + 3 * K
     L = LANES
+    if pair:
+        for l in range(L):
+            t = col.dx[U(0 * L + l)] - kt[l]
+            for r in range(6):
+                t -= b[U(r * L + l)] * col.dy[U(r * L + l)]
+            den[l] = t
     for l in range(L):
         t = r3[l] - dx[U(0 * L + l)]
         for r in range(6):

@@ -232,7 +232,7 @@ def direction(lanes, K, sc, res, wk, col, d, dual_row):
         for r in range(6):
             r2[U(r * L + l)] = -eta[l] * res.rp[U(r * L + l)]
         r3[l] = -eta[l] * res.rg[l] - wk.rk[l] / lanes.tau[l]
-    kkt_solve(lanes, K, sc, col, wk.den, r1, r2, r3, d, wk.g)
+    kkt_solve(lanes, K, sc, col, wk.den, r1, r2, r3, d, wk.g, wk.kt, not dual_row)
     # The slack direction from the linearised complementarity W dx + W^-1 ds = q,
     # the step to the boundary in the scaled space.
     Wdx, Wids = wk.Wdx, wk.Wids
@@ -274,18 +274,6 @@ def iterate(lanes, K, sc, res, dirs, wk):
         wk.kt[l] = lanes.kap[l] / lanes.tau[l]
     nt_scaling(lanes.x, lanes.s, K, sc)
     factor_normal(lanes, K, sc)
-    # The dtau column: -W^2 dx1 + A^T dy1 = c, A dx1 = b.
-    for j in range(n):
-        for l in range(L):
-            wk.r1[U(j * L + l)] = 0.0
-    for l in range(L):
-        wk.r1[U(0 * L + l)] = 1.0
-    normal_solve(lanes, K, sc, wk.r1, lanes.b, col, wk.g)
-    for l in range(L):
-        t = col.dx[U(0 * L + l)] - wk.kt[l]
-        for r in range(6):
-            t -= lanes.b[U(r * L + l)] * col.dy[U(r * L + l)]
-        wk.den[l] = t
     # Predictor.
     for j in range(n):
         for l in range(L):
@@ -293,6 +281,7 @@ def iterate(lanes, K, sc, res, dirs, wk):
     for l in range(L):
         wk.eta[l] = 1.0
         wk.rk[l] = -lanes.tau[l] * lanes.kap[l]
+    # With the dtau column: -W^2 dx1 + A^T dy1 = c, A dx1 = b.
     direction(lanes, K, sc, res, wk, col, d, False)
     for l in range(L):
         a = min(1.0, wk.step[l])
