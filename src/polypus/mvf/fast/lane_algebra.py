@@ -92,12 +92,12 @@ def nt_scaling(x, s, K, sc):
         x0 = x[U(0 * L + l)]
         s0 = s[U(0 * L + l)]
         ok[l] = x0 > 0.0 and s0 > 0.0
-        e0 = math.sqrt(s0 / x0)
-        e[U(0 * L + l)] = e0
-        ei[U(0 * L + l)] = 1.0 / e0
         l0 = math.sqrt(x0 * s0)
+        il = 1.0 / l0
+        e[U(0 * L + l)] = s0 * il  # sqrt(s0 / x0)
+        ei[U(0 * L + l)] = x0 * il
         lam[U(0 * L + l)] = l0
-        lni[U(0 * L + l)] = 1.0 / l0
+        lni[U(0 * L + l)] = il
     for k in range(K):
         i = 1 + 3 * k
         for l in range(L):
@@ -108,10 +108,14 @@ def nt_scaling(x, s, K, sc):
             detx = (a0 - na) * (a0 + na)
             dets = (b0 - nb_) * (b0 + nb_)
             ok[l] = ok[l] and detx > 0.0 and dets > 0.0 and a0 > 0.0 and b0 > 0.0
+            # One division and one square root give 1 / sqrt(det x), 1 / sqrt(det s),
+            # f = 1 / sqrt(det lam) = (det x det s)^(-1/4) and e_k = (det s / det x)^(1/4).
             sx = math.sqrt(detx)
             ss = math.sqrt(dets)
-            isx = 1.0 / sx
-            iss = 1.0 / ss
+            r = 1.0 / (sx * ss)
+            isx = ss * r
+            iss = sx * r
+            f = math.sqrt(r)
             xb0, xb1, xb2 = a0 * isx, a1 * isx, a2 * isx
             sb0, sb1, sb2 = b0 * iss, b1 * iss, b2 * iss
             ig = 0.5 / math.sqrt(0.5 * (1.0 + xb0 * sb0 + xb1 * sb1 + xb2 * sb2))
@@ -121,14 +125,13 @@ def nt_scaling(x, s, K, sc):
             cv = 1.0 / math.sqrt(2.0 * (w0 + 1.0))
             v0, v1, v2 = (w0 + 1.0) * cv, w1 * cv, w2 * cv
             v[U((k * 3 + 0) * L + l)], v[U((k * 3 + 1) * L + l)], v[U((k * 3 + 2) * L + l)] = v0, v1, v2
-            ek = math.sqrt(ss * isx)
+            ek = ss * f
             e[U((k + 1) * L + l)] = ek
-            ei[U((k + 1) * L + l)] = 1.0 / ek
+            ei[U((k + 1) * L + l)] = sx * f
             vx = v0 * a0 + v1 * a1 + v2 * a2
             l0, l1, l2 = ek * (2.0 * v0 * vx - a0), ek * (2.0 * v1 * vx + a1), ek * (2.0 * v2 * vx + a2)
             lam[U(i * L + l)], lam[U((i + 1) * L + l)], lam[U((i + 2) * L + l)] = l0, l1, l2
-            # det lam = sqrt(det x det s): the normalised lam of scaled_step.
-            f = math.sqrt(isx * iss)
+            # The normalised lam of scaled_step (det lam = sqrt(det x det s)).
             lni[U((k + 1) * L + l)] = f
             lb[U(i * L + l)], lb[U((i + 1) * L + l)], lb[U((i + 2) * L + l)] = l0 * f, l1 * f, l2 * f
             lc[U(k * L + l)] = 1.0 / (l0 * f + 1.0)

@@ -303,8 +303,8 @@ def iterate(lanes, K, sc, res, dirs, wk):
             c0 = -(l0 * l0 + l1 * l1 + l2 * l2) + sigma[l] * mu[l] - (u0 * g0 + u1 * g1 + u2 * g2)
             c1 = -2.0 * l0 * l1 - (u0 * g1 + g0 * u1)
             c2 = -2.0 * l0 * l2 - (u0 * g2 + g0 * u2)
-            nl = math.sqrt(l1 * l1 + l2 * l2)
-            q0 = (l0 * c0 - l1 * c1 - l2 * c2) / ((l0 - nl) * (l0 + nl))
+            f = sc.lni[U((k + 1) * L + l)]  # 1 / sqrt(det lam)
+            q0 = (l0 * c0 - l1 * c1 - l2 * c2) * (f * f)
             q[U(i * L + l)] = q0
             il0 = 1.0 / l0
             q[U((i + 1) * L + l)] = (c1 - q0 * l1) * il0
