@@ -13,7 +13,9 @@ The Newton systems are solved through the normal equations
 iterative refinement, unlike the single-problem kernel: see
 :func:`.lockstep.direction`). A lane whose Cholesky pivot collapses, whose iterate
 leaves the cone or which runs out of iterations is handed back marked
-``FALLBACK``; the caller re-solves it with the QR kernel. A finished lane is
+``FALLBACK``; the caller re-solves it with the QR kernel. The step to the
+boundary is found in the scaled space, where ``x`` and ``s`` share the
+point ``lam`` (:func:`scaled_step`). A finished lane is
 refilled with the next problem at once, so lanes never idle while problems
 remain.
 """
