@@ -223,7 +223,9 @@ def direction(lanes, K, sc, res, wk, col, d, dual_row):
     the corrector (``dual_row``), whose ``ds`` moves the iterate, takes it
     from the dual row, which the update then keeps exact to rounding: from
     the complementarity row instead, the dual residual lagged and the QR
-    kernel redid 18 of the 10^4 agreement problems instead of 4.
+    kernel redid 18 of the 10^4 agreement problems instead of 4. The
+    predictor also solves the ``dtau`` column ``col`` and its Schur
+    complement (same factorisation, one pass over ``B``: :func:`.lane_algebra.normal_solve`).
     """
     n = 1 + 3 * K
     L = LANES
@@ -237,7 +239,7 @@ def direction(lanes, K, sc, res, wk, col, d, dual_row):
             r2[U(r * L + l)] = -eta[l] * res.rp[U(r * L + l)]
         r3[l] = -eta[l] * res.rg[l] - wk.rk[l] / lanes.tau[l]
     kkt_solve(lanes, K, sc, col, wk.den, r1, r2, r3, d, wk.g, wk.kt, not dual_row)
-    # The slack direction from the linearised complementarity W dx + W^-1 ds = q,
+    # W^-1 ds from the dual row (corrector) or from W dx + W^-1 ds = q (predictor),
     # the step to the boundary in the scaled space.
     Wdx, Wids = wk.Wdx, wk.Wids
     apply_W(d.dx, Wdx, K, sc, False)
