@@ -13,7 +13,9 @@ The Newton systems are solved through the normal equations
 iterative refinement, unlike the single-problem kernel: see
 :func:`.lockstep.direction`). A lane whose Cholesky pivot collapses, whose iterate
 leaves the cone or which runs out of iterations is handed back marked
-``FALLBACK``; the caller re-solves it with the QR kernel. A finished lane is
+``FALLBACK``; the caller re-solves it with the QR kernel. The step to the
+boundary is found in the scaled space, where ``x`` and ``s`` share the
+point ``lam`` (:func:`scaled_step`). A finished lane is
 refilled with the next problem at once, so lanes never idle while problems
 remain.
 """
@@ -40,37 +42,46 @@ CHOL_RTOL = 1e-13
 
 
 @nb.njit(**JIT)
-def _boundary_step(x0, x1, x2, d0, d1, d2):
-    """Largest ``a`` with ``x + a d`` in the Lorentz cone (``x`` interior), with selects."""
-    nx = math.sqrt(x1 * x1 + x2 * x2)
-    qc = (x0 - nx) * (x0 + nx)
-    qa = d0 * d0 - d1 * d1 - d2 * d2
-    qb = 2.0 * (x0 * d0 - x1 * d1 - x2 * d2)
-    disc = qb * qb - 4.0 * qa * qc
-    sq = math.sqrt(max(disc, 0.0))
-    qq = -0.5 * (qb + sq) if qb >= 0.0 else -0.5 * (qb - sq)
-    r1 = qq / qa
-    r2 = qc / qq
-    quad = qa != 0.0 and disc >= 0.0
-    a = np.inf
-    a = r1 if (quad and r1 > 0.0) else a
-    a = r2 if (quad and r2 > 0.0 and r2 < a) else a
-    a = -qc / qb if (qa == 0.0 and qb < 0.0) else a
-    a0 = -x0 / d0
-    return a0 if (d0 < 0.0 and a0 < a) else a
+def scaled_step(sc, du, dw, K, out):
+    """``out[l]``: largest ``a`` with ``lam + a du`` and ``lam + a dw`` both in the cones, every lane.
 
-
-@nb.njit(**JIT)
-def max_step(x, dx, K, out):
-    """``out[l]``: largest step keeping ``x + a dx`` in the cone, every lane."""
+    In the scaled space ``x + a dx`` is in the cone exactly when ``lam + a W dx``
+    is (``W`` maps the cone onto itself), and ``s + a ds`` exactly when
+    ``lam + a W^-1 ds`` is, so both steps share the base point ``lam`` (ECOS's
+    line search, Domahidi, Chu and Boyd 2013). With ``lb = lam / ln``,
+    ``ln = sqrt(det lam)``, the Lorentz boost ``T`` that takes ``lb`` to ``e``
+    keeps the cone, ``T d = (lb^T J d, d_1: - (lb^T J d + d_0) / (lb_0 + 1) lb_1:)``,
+    and ``e + a T d / ln`` is in the cone while ``a (||rho_1:|| - rho_0) <= 1``,
+    ``rho = T d / ln``. The largest inverse step over the cones, then one
+    division per lane: one square root per cone and direction, where the
+    roots of the quadratic ``det(x + a dx) = 0`` cost two square roots and
+    three divisions (``lb``, ``1 / ln`` and ``1 / (lb_0 + 1)`` come from
+    :func:`nt_scaling`).
+    """
     L = LANES
+    lb, lni, lc = sc.lb, sc.lni, sc.lc
     for l in range(L):
-        out[l] = -x[U(0 * L + l)] / dx[U(0 * L + l)] if dx[U(0 * L + l)] < 0.0 else np.inf
+        f = lni[U(0 * L + l)]
+        out[l] = max(max(-du[U(0 * L + l)] * f, -dw[U(0 * L + l)] * f), 0.0)
     for k in range(K):
         i = 1 + 3 * k
         for l in range(L):
-            a = _boundary_step(x[U(i * L + l)], x[U((i + 1) * L + l)], x[U((i + 2) * L + l)], dx[U(i * L + l)], dx[U((i + 1) * L + l)], dx[U((i + 2) * L + l)])
-            out[l] = min(out[l], a)
+            f = lni[U((k + 1) * L + l)]
+            c = lc[U(k * L + l)]
+            b0, b1, b2 = lb[U(i * L + l)], lb[U((i + 1) * L + l)], lb[U((i + 2) * L + l)]
+            d0, d1, d2 = du[U(i * L + l)], du[U((i + 1) * L + l)], du[U((i + 2) * L + l)]
+            t = b0 * d0 - b1 * d1 - b2 * d2
+            w = (t + d0) * c
+            r1, r2 = d1 - w * b1, d2 - w * b2
+            su = (math.sqrt(r1 * r1 + r2 * r2) - t) * f
+            d0, d1, d2 = dw[U(i * L + l)], dw[U((i + 1) * L + l)], dw[U((i + 2) * L + l)]
+            t = b0 * d0 - b1 * d1 - b2 * d2
+            w = (t + d0) * c
+            r1, r2 = d1 - w * b1, d2 - w * b2
+            sw = (math.sqrt(r1 * r1 + r2 * r2) - t) * f
+            out[l] = max(out[l], max(su, sw))
+    for l in range(L):
+        out[l] = 1.0 / out[l] if out[l] > 0.0 else np.inf
 
 
 @nb.njit(**JIT)
@@ -78,14 +89,17 @@ def nt_scaling(x, s, K, sc):
     """Nesterov-Todd scaling of every lane (see the single-problem kernel); ``sc.ok`` false on failure."""
     L = LANES
     v, e, ei, lam, ok = sc.v, sc.e, sc.ei, sc.lam, sc.ok
+    lb, lni, lc = sc.lb, sc.lni, sc.lc
     for l in range(L):
         x0 = x[U(0 * L + l)]
         s0 = s[U(0 * L + l)]
         ok[l] = x0 > 0.0 and s0 > 0.0
-        e0 = math.sqrt(s0 / x0)
-        e[U(0 * L + l)] = e0
-        ei[U(0 * L + l)] = 1.0 / e0
-        lam[U(0 * L + l)] = math.sqrt(x0 * s0)
+        l0 = math.sqrt(x0 * s0)
+        il = 1.0 / l0
+        e[U(0 * L + l)] = s0 * il  # sqrt(s0 / x0)
+        ei[U(0 * L + l)] = x0 * il
+        lam[U(0 * L + l)] = l0
+        lni[U(0 * L + l)] = il
     for k in range(K):
         i = 1 + 3 * k
         for l in range(L):
@@ -96,10 +110,14 @@ def nt_scaling(x, s, K, sc):
             detx = (a0 - na) * (a0 + na)
             dets = (b0 - nb_) * (b0 + nb_)
             ok[l] = ok[l] and detx > 0.0 and dets > 0.0 and a0 > 0.0 and b0 > 0.0
+            # One division and one square root give 1 / sqrt(det x), 1 / sqrt(det s),
+            # f = 1 / sqrt(det lam) = (det x det s)^(-1/4) and e_k = (det s / det x)^(1/4).
             sx = math.sqrt(detx)
             ss = math.sqrt(dets)
-            isx = 1.0 / sx
-            iss = 1.0 / ss
+            r = 1.0 / (sx * ss)
+            isx = ss * r
+            iss = sx * r
+            f = math.sqrt(r)
             xb0, xb1, xb2 = a0 * isx, a1 * isx, a2 * isx
             sb0, sb1, sb2 = b0 * iss, b1 * iss, b2 * iss
             ig = 0.5 / math.sqrt(0.5 * (1.0 + xb0 * sb0 + xb1 * sb1 + xb2 * sb2))
@@ -109,13 +127,16 @@ def nt_scaling(x, s, K, sc):
             cv = 1.0 / math.sqrt(2.0 * (w0 + 1.0))
             v0, v1, v2 = (w0 + 1.0) * cv, w1 * cv, w2 * cv
             v[U((k * 3 + 0) * L + l)], v[U((k * 3 + 1) * L + l)], v[U((k * 3 + 2) * L + l)] = v0, v1, v2
-            ek = math.sqrt(ss * isx)
+            ek = ss * f
             e[U((k + 1) * L + l)] = ek
-            ei[U((k + 1) * L + l)] = 1.0 / ek
+            ei[U((k + 1) * L + l)] = sx * f
             vx = v0 * a0 + v1 * a1 + v2 * a2
-            lam[U(i * L + l)] = ek * (2.0 * v0 * vx - a0)
-            lam[U((i + 1) * L + l)] = ek * (2.0 * v1 * vx + a1)
-            lam[U((i + 2) * L + l)] = ek * (2.0 * v2 * vx + a2)
+            l0, l1, l2 = ek * (2.0 * v0 * vx - a0), ek * (2.0 * v1 * vx + a1), ek * (2.0 * v2 * vx + a2)
+            lam[U(i * L + l)], lam[U((i + 1) * L + l)], lam[U((i + 2) * L + l)] = l0, l1, l2
+            # The normalised lam of scaled_step (det lam = sqrt(det x det s)).
+            lni[U((k + 1) * L + l)] = f
+            lb[U(i * L + l)], lb[U((i + 1) * L + l)], lb[U((i + 2) * L + l)] = l0 * f, l1 * f, l2 * f
+            lc[U(k * L + l)] = 1.0 / (l0 * f + 1.0)
 
 
 @nb.njit(**JIT)
@@ -335,20 +356,26 @@ def _cholesky(sc):
 
 
 @nb.njit(**JIT)
-def normal_solve(lanes, K, sc, r1, r2, d, g):
-    """``-W^2 dx + A^T dy = r1``, ``A dx = r2`` in every lane.
+def normal_solve(lanes, K, sc, r1, r2, d, g, col, pair):
+    """``-W^2 dx + A^T dy = r1``, ``A dx = r2`` in every lane; with ``pair`` also the ``dtau`` column ``col``.
 
     ``M dy = r2 + B^T-weighted (W^-1 r1)`` and ``dx = W^-1 (B dy - W^-1 r1)``;
-    ``g`` receives ``W^-1 r1``.
+    ``g`` receives ``W^-1 r1``. The column solves ``r1 = c = e_0``,
+    ``r2 = b``: its ``W^-1 r1`` is ``1 / e_0`` on the ``Fv`` entry alone, so it
+    adds nothing to the cones' terms of the right-hand side, and its
+    back-substitution shares the predictor's pass over ``B``.
     """
-    B, Lf, v, ei = sc.B, sc.L, sc.v, sc.ei
-    dx, dy = d.dx, d.dy
+    B, Lf, v, ei, b = sc.B, sc.L, sc.v, sc.ei, lanes.b
+    dx, dy, cx, cy = d.dx, d.dy, col.dx, col.dy
     L = LANES
     for l in range(L):
-        g0 = r1[U(0 * L + l)] * ei[U(0 * L + l)]
+        f = ei[U(0 * L + l)]
+        g0 = r1[U(0 * L + l)] * f
         g[U(0 * L + l)] = g0
         for r in range(6):
             dy[U(r * L + l)] = r2[U(r * L + l)] + B[U((0 * 6 + r) * L + l)] * g0
+            if pair:
+                cy[U(r * L + l)] = b[U(r * L + l)] + B[U((0 * 6 + r) * L + l)] * f
     for k in range(K):
         i = 1 + 3 * k
         for l in range(L):
@@ -362,6 +389,50 @@ def normal_solve(lanes, K, sc, r1, r2, d, g):
             g[U(i * L + l)], g[U((i + 1) * L + l)], g[U((i + 2) * L + l)] = g0, g1, g2
             for r in range(6):
                 dy[U(r * L + l)] += B[U((i * 6 + r) * L + l)] * g0 + B[U(((i + 1) * 6 + r) * L + l)] * g1 + B[U(((i + 2) * 6 + r) * L + l)] * g2
+    _triangular_solves(Lf, dy)
+    if pair:
+        _triangular_solves(Lf, cy)
+    for l in range(L):
+        u0 = -g[U(0 * L + l)]
+        w0 = -ei[U(0 * L + l)]
+        for r in range(6):
+            u0 += B[U((0 * 6 + r) * L + l)] * dy[U(r * L + l)]
+            w0 += B[U((0 * 6 + r) * L + l)] * cy[U(r * L + l)]
+        dx[U(0 * L + l)] = u0 * ei[U(0 * L + l)]
+        if pair:
+            cx[U(0 * L + l)] = w0 * ei[U(0 * L + l)]
+    for k in range(K):
+        i = 1 + 3 * k
+        for l in range(L):
+            u0, u1, u2 = -g[U(i * L + l)], -g[U((i + 1) * L + l)], -g[U((i + 2) * L + l)]
+            w0, w1, w2 = 0.0, 0.0, 0.0
+            for r in range(6):
+                yr = dy[U(r * L + l)]
+                u0 += B[U((i * 6 + r) * L + l)] * yr
+                u1 += B[U(((i + 1) * 6 + r) * L + l)] * yr
+                u2 += B[U(((i + 2) * 6 + r) * L + l)] * yr
+                if pair:
+                    yr = cy[U(r * L + l)]
+                    w0 += B[U((i * 6 + r) * L + l)] * yr
+                    w1 += B[U(((i + 1) * 6 + r) * L + l)] * yr
+                    w2 += B[U(((i + 2) * 6 + r) * L + l)] * yr
+            f = ei[U((k + 1) * L + l)]
+            v0, v1, v2 = v[U((k * 3 + 0) * L + l)], -v[U((k * 3 + 1) * L + l)], -v[U((k * 3 + 2) * L + l)]
+            vu = v0 * u0 + v1 * u1 + v2 * u2
+            dx[U(i * L + l)] = f * (2.0 * v0 * vu - u0)
+            dx[U((i + 1) * L + l)] = f * (2.0 * v1 * vu + u1)
+            dx[U((i + 2) * L + l)] = f * (2.0 * v2 * vu + u2)
+            if pair:
+                vu = v0 * w0 + v1 * w1 + v2 * w2
+                cx[U(i * L + l)] = f * (2.0 * v0 * vu - w0)
+                cx[U((i + 1) * L + l)] = f * (2.0 * v1 * vu + w1)
+                cx[U((i + 2) * L + l)] = f * (2.0 * v2 * vu + w2)
+
+
+@nb.njit(**JIT)
+def _triangular_solves(Lf, dy):
+    """``dy = M^-1 dy`` from the factor (``1 / L_ii`` on its diagonal), every lane."""
+    L = LANES
     for l in range(L):
         y0 = dy[U(0 * L + l)]
         y1 = dy[U(1 * L + l)]
@@ -387,35 +458,25 @@ def normal_solve(lanes, K, sc, r1, r2, d, g):
         dy[U(3 * L + l)] = y3
         dy[U(4 * L + l)] = y4
         dy[U(5 * L + l)] = y5
-    for l in range(L):
-        u0 = -g[U(0 * L + l)]
-        for r in range(6):
-            u0 += B[U((0 * 6 + r) * L + l)] * dy[U(r * L + l)]
-        dx[U(0 * L + l)] = u0 * ei[U(0 * L + l)]
-    for k in range(K):
-        i = 1 + 3 * k
-        for l in range(L):
-            u0, u1, u2 = -g[U(i * L + l)], -g[U((i + 1) * L + l)], -g[U((i + 2) * L + l)]
-            for r in range(6):
-                yr = dy[U(r * L + l)]
-                u0 += B[U((i * 6 + r) * L + l)] * yr
-                u1 += B[U(((i + 1) * 6 + r) * L + l)] * yr
-                u2 += B[U(((i + 2) * 6 + r) * L + l)] * yr
-            f = ei[U((k + 1) * L + l)]
-            v0, v1, v2 = v[U((k * 3 + 0) * L + l)], -v[U((k * 3 + 1) * L + l)], -v[U((k * 3 + 2) * L + l)]
-            vu = v0 * u0 + v1 * u1 + v2 * u2
-            dx[U(i * L + l)] = f * (2.0 * v0 * vu - u0)
-            dx[U((i + 1) * L + l)] = f * (2.0 * v1 * vu + u1)
-            dx[U((i + 2) * L + l)] = f * (2.0 * v2 * vu + u2)
 
 
 @nb.njit(**JIT)
-def kkt_solve(lanes, K, sc, col, den, r1, r2, r3, d, g):
-    """The reduced KKT system of the embedding (the ``dtau`` column ``col`` eliminated)."""
-    normal_solve(lanes, K, sc, r1, r2, d, g)
+def kkt_solve(lanes, K, sc, col, den, r1, r2, r3, d, g, kt, pair):
+    """The reduced KKT system of the embedding (the ``dtau`` column ``col`` eliminated).
+
+    With ``pair`` the column is solved too (:func:`normal_solve`), and its
+    Schur complement ``den = c^T dx1 - kappa / tau - b^T dy1`` formed (``kt``: ``kappa / tau``).
+    """
+    normal_solve(lanes, K, sc, r1, r2, d, g, col, pair)
     b, dx, dy, dtau = lanes.b, d.dx, d.dy, d.dtau
     n = 1 + 3 * K
     L = LANES
+    if pair:
+        for l in range(L):
+            t = col.dx[U(0 * L + l)] - kt[l]
+            for r in range(6):
+                t -= b[U(r * L + l)] * col.dy[U(r * L + l)]
+            den[l] = t
     for l in range(L):
         t = r3[l] - dx[U(0 * L + l)]
         for r in range(6):

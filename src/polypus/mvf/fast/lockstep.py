@@ -6,7 +6,11 @@ self-dual method of :mod:`.ipm` (same Mehrotra predictor-corrector, same
 tolerances and termination tests; a start closer to the cones' boundary,
 see :func:`load_lane`), with the Newton systems
 solved by a Cholesky factorisation of the normal matrix (see
-:mod:`.lane_algebra`) and not refined (see :func:`direction`). A
+:mod:`.lane_algebra`) and not refined (see :func:`direction`); the
+predictor solves the ``dtau`` column alongside (one pass over ``B`` for
+both), the step to the cones' boundary is taken in the scaled space
+(ECOS's line search, :func:`.lane_algebra.scaled_step`), and the
+termination tests run over every lane at once (:func:`status_codes`). A
 finished lane takes the next problem at once. A lane that the Cholesky path
 cannot finish -- a collapsed pivot, an iterate leaving the cone, a vanishing
 step, the iteration limit -- is solved again from the start by the QR kernel
@@ -25,7 +29,7 @@ import numpy as np
 
 from .constants import INFEASIBLE, JIT, MAX_ITER, OPTIMAL, TOL_FEAS, TOL_GAP, TOL_INFEAS
 from .ipm import ipm_solve, ipm_work
-from .lane_algebra import apply_W, factor_normal, kkt_solve, max_step, normal_solve, nt_scaling
+from .lane_algebra import apply_W, factor_normal, kkt_solve, normal_solve, nt_scaling, scaled_step
 from .lane_state import FALLBACK, LANES, U
 
 L = LANES
@@ -35,16 +39,18 @@ START_MARGIN = 0.01
 
 @nb.njit(**JIT)
 def residuals(lanes, K, res, lo, hi):
-    """Residuals of the embedding in lanes ``lo:hi``."""
+    """Residuals of the embedding in lanes ``lo:hi``, and their status codes (:func:`status_codes`)."""
     A, b, x, y, s, tau, kap = lanes.A, lanes.b, lanes.x, lanes.y, lanes.s, lanes.tau, lanes.kap
     rp, rd = res.rp, res.rd
     n = 1 + 3 * K
-    pres, dres, by, xs, xn = res.pres, res.dres, res.by, res.rg, res.xnorm
+    pres, dres, cres, by, xs, xn = res.pres, res.dres, res.cert, res.by, res.rg, res.xnorm
+    # rp = A x - b tau, rd = A^T y + s - c tau, x^T s, max |x|, max |rd| in one pass over A.
     for l in range(lo, hi):
         by[U(l)] = 0.0
         xs[U(l)] = 0.0
         xn[U(l)] = 0.0
         dres[U(l)] = 0.0
+        cres[U(l)] = 0.0
         pres[U(l)] = 0.0
         for r in range(6):
             rp[U(r * L + l)] = -b[U(r * L + l)] * tau[U(l)]
@@ -61,32 +67,38 @@ def residuals(lanes, K, res, lo, hi):
             xs[U(l)] += xj * s[U(j * L + l)]
             xn[U(l)] = max(xn[U(l)], abs(xj))
             dres[U(l)] = max(dres[U(l)], abs(t))
+            cres[U(l)] = max(cres[U(l)], abs(t)) if j > 0 else cres[U(l)]
     for l in range(lo, hi):
         for r in range(6):
             pres[U(l)] = max(pres[U(l)], abs(rp[U(r * L + l)]))
         res.mu[U(l)] = (xs[U(l)] + tau[U(l)] * kap[U(l)]) / (K + 2.0)
         res.rg[U(l)] = x[U(0 * L + l)] - by[U(l)] + kap[U(l)]
+    status_codes(lanes, res, lo, hi)
 
 
 @nb.njit(**JIT)
-def lane_status(lanes, res, l, n):
-    """Termination test of lane ``l`` (that of the single-problem kernel); -1 to go on."""
-    tl = lanes.tau[l]
-    pcost = lanes.x[U(0 * L + l)] / tl
-    by = res.by[l]
-    gap = abs(pcost - by / tl)
-    if (res.pres[l] / tl <= TOL_FEAS * (1.0 + res.xnorm[l] / tl) and res.dres[l] / tl <= TOL_FEAS
-            and gap <= TOL_GAP * max(1.0, abs(pcost))):
-        return OPTIMAL
-    if by > 0.0:
-        cert = 0.0
-        for j in range(n):
-            cert = max(cert, abs(res.rd[U(j * L + l)] + (tl if j == 0 else 0.0)))
-        if cert <= TOL_INFEAS * by:
-            return INFEASIBLE
-    if lanes.iters[l] >= MAX_ITER:
-        return FALLBACK
-    return -1
+def status_codes(lanes, res, lo, hi):
+    """``res.code``: the termination test of each lane in ``lo:hi`` (that of the single-problem kernel); -1 to go on.
+
+    Every lane at once, lanes innermost (the scalar test lane by lane, with
+    its divisions and the pass over ``rd`` for the certificate, cost about a
+    tenth of an iteration per problem). The certificate's ``max_j |rd_j + tau e_0,j|``
+    is ``max(res.cert, |rd_0 + tau|)``, ``res.cert`` being ``max_{j>0} |rd_j|``
+    from :func:`residuals`.
+    """
+    code, cres, tau = res.code, res.cert, lanes.tau
+    for l in range(lo, hi):
+        tl = tau[U(l)]
+        pcost = lanes.x[U(0 * L + l)] / tl
+        by = res.by[U(l)]
+        gap = abs(pcost - by / tl)
+        opt = ((res.pres[U(l)] / tl <= TOL_FEAS * (1.0 + res.xnorm[U(l)] / tl)) & (res.dres[U(l)] / tl <= TOL_FEAS)
+               & (gap <= TOL_GAP * max(1.0, abs(pcost))))
+        cert = max(cres[U(l)], abs(res.rd[U(0 * L + l)] + tl))
+        infeasible = (by > 0.0) & (cert <= TOL_INFEAS * by)
+        c = FALLBACK if lanes.iters[U(l)] >= MAX_ITER else -1
+        c = INFEASIBLE if infeasible else c
+        code[U(l)] = OPTIMAL if opt else c
 
 
 @nb.njit(**JIT)
@@ -187,7 +199,7 @@ def store_lane(lanes, l, code, out):
 
 
 @nb.njit(**JIT)
-def direction(lanes, K, sc, res, wk, col, d):
+def direction(lanes, K, sc, res, wk, col, d, dual_row):
     """Predictor or corrector direction ``d``, unrefined.
 
     The predictor only sets the centring ``sigma`` and the second-order term
@@ -197,8 +209,23 @@ def direction(lanes, K, sc, res, wk, col, d):
     10^4-problem agreement set) and cost a KKT residual and a fifth solve per
     iteration; without it the QR kernel redid 5 of those 10^4 problems instead
     of 1. Every answer is still accepted only by the termination tests of
-    :func:`lane_status` (the same 1e-10 tests as :mod:`.ipm`), or redone by
+    :func:`status_codes` (the same 1e-10 tests as :mod:`.ipm`), or redone by
     the QR kernel.
+
+    The step to the boundary is taken in the scaled space (see
+    :func:`.lane_algebra.scaled_step`), from ``W dx`` and ``W^-1 ds``. The
+    reduced system holds ``-W^2 dx + A^T dy = r1 + c dtau`` with
+    ``r1 = -eta rd - W q``, so the slack direction of the dual row,
+    ``ds = -eta rd - A^T dy + c dtau``, is ``W (q - W dx)`` up to rounding:
+    the linearised complementarity ``W dx + W^-1 ds = q``. The predictor,
+    whose slack direction enters only the step and the corrector's
+    second-order term, takes ``W^-1 ds = q - W dx`` (no pass over ``A``);
+    the corrector (``dual_row``), whose ``ds`` moves the iterate, takes it
+    from the dual row, which the update then keeps exact to rounding: from
+    the complementarity row instead, the dual residual lagged and the QR
+    kernel redid 18 of the 10^4 agreement problems instead of 4. The
+    predictor also solves the ``dtau`` column ``col`` and its Schur
+    complement (same factorisation, one pass over ``B``: :func:`.lane_algebra.normal_solve`).
     """
     n = 1 + 3 * K
     L = LANES
@@ -211,22 +238,31 @@ def direction(lanes, K, sc, res, wk, col, d):
         for r in range(6):
             r2[U(r * L + l)] = -eta[l] * res.rp[U(r * L + l)]
         r3[l] = -eta[l] * res.rg[l] - wk.rk[l] / lanes.tau[l]
-    kkt_solve(lanes, K, sc, col, wk.den, r1, r2, r3, d, wk.g)
-    # Slack and kappa directions, step to the boundary.
-    A, ds = lanes.A, wk.ds
-    for j in range(n):
+    kkt_solve(lanes, K, sc, col, wk.den, r1, r2, r3, d, wk.g, wk.kt, not dual_row)
+    # W^-1 ds from the dual row (corrector) or from W dx + W^-1 ds = q (predictor),
+    # the step to the boundary in the scaled space.
+    Wdx, Wids = wk.Wdx, wk.Wids
+    apply_W(d.dx, Wdx, K, sc, False)
+    if dual_row:
+        A, ds = lanes.A, wk.ds
+        for j in range(n):
+            for l in range(L):
+                t = -eta[l] * res.rd[U(j * L + l)]
+                for r in range(6):
+                    t -= A[U((j * 6 + r) * L + l)] * d.dy[U(r * L + l)]
+                ds[U(j * L + l)] = t
         for l in range(L):
-            t = -eta[l] * res.rd[U(j * L + l)]
-            for r in range(6):
-                t -= A[U((j * 6 + r) * L + l)] * d.dy[U(r * L + l)]
-            ds[U(j * L + l)] = t
+            ds[U(0 * L + l)] += d.dtau[l]
+        apply_W(ds, Wids, K, sc, True)
+    else:
+        for j in range(n):
+            for l in range(L):
+                Wids[U(j * L + l)] = wk.q[U(j * L + l)] - Wdx[U(j * L + l)]
     for l in range(L):
-        ds[U(0 * L + l)] += d.dtau[l]
         wk.dkap[l] = (wk.rk[l] - lanes.kap[l] * d.dtau[l]) / lanes.tau[l]
-    max_step(lanes.x, d.dx, K, wk.step)
-    max_step(lanes.s, ds, K, wk.step2)
+    scaled_step(sc, Wdx, Wids, K, wk.step)
     for l in range(L):
-        a = min(wk.step[l], wk.step2[l])
+        a = wk.step[l]
         a = min(a, -lanes.tau[l] / d.dtau[l]) if d.dtau[l] < 0.0 else a
         a = min(a, -lanes.kap[l] / wk.dkap[l]) if wk.dkap[l] < 0.0 else a
         wk.step[l] = a
@@ -244,18 +280,6 @@ def iterate(lanes, K, sc, res, dirs, wk):
         wk.kt[l] = lanes.kap[l] / lanes.tau[l]
     nt_scaling(lanes.x, lanes.s, K, sc)
     factor_normal(lanes, K, sc)
-    # The dtau column: -W^2 dx1 + A^T dy1 = c, A dx1 = b.
-    for j in range(n):
-        for l in range(L):
-            wk.r1[U(j * L + l)] = 0.0
-    for l in range(L):
-        wk.r1[U(0 * L + l)] = 1.0
-    normal_solve(lanes, K, sc, wk.r1, lanes.b, col, wk.g)
-    for l in range(L):
-        t = col.dx[U(0 * L + l)] - wk.kt[l]
-        for r in range(6):
-            t -= lanes.b[U(r * L + l)] * col.dy[U(r * L + l)]
-        wk.den[l] = t
     # Predictor.
     for j in range(n):
         for l in range(L):
@@ -263,13 +287,13 @@ def iterate(lanes, K, sc, res, dirs, wk):
     for l in range(L):
         wk.eta[l] = 1.0
         wk.rk[l] = -lanes.tau[l] * lanes.kap[l]
-    direction(lanes, K, sc, res, wk, col, d)
+    # With the dtau column: -W^2 dx1 + A^T dy1 = c, A dx1 = b.
+    direction(lanes, K, sc, res, wk, col, d, False)
     for l in range(L):
         a = min(1.0, wk.step[l])
         wk.sigma[l] = (1.0 - a) ** 3
-    apply_W(d.dx, wk.Wdxa, K, sc, False)
     # Mehrotra corrector: q = lam \ (-lam o lam + sigma mu e - (W dx_a) o (W^-1 ds_a)).
-    mu, sigma, Wd = res.mu, wk.sigma, wk.Wdxa
+    mu, sigma, Wd = res.mu, wk.sigma, wk.Wdx
     for l in range(L):
         wk.eta[l] = 1.0 - sigma[l]
         l0 = lam[U(0 * L + l)]
@@ -285,13 +309,13 @@ def iterate(lanes, K, sc, res, dirs, wk):
             c0 = -(l0 * l0 + l1 * l1 + l2 * l2) + sigma[l] * mu[l] - (u0 * g0 + u1 * g1 + u2 * g2)
             c1 = -2.0 * l0 * l1 - (u0 * g1 + g0 * u1)
             c2 = -2.0 * l0 * l2 - (u0 * g2 + g0 * u2)
-            nl = math.sqrt(l1 * l1 + l2 * l2)
-            q0 = (l0 * c0 - l1 * c1 - l2 * c2) / ((l0 - nl) * (l0 + nl))
+            f = sc.lni[U((k + 1) * L + l)]  # 1 / sqrt(det lam)
+            q0 = (l0 * c0 - l1 * c1 - l2 * c2) * (f * f)
             q[U(i * L + l)] = q0
             il0 = 1.0 / l0
             q[U((i + 1) * L + l)] = (c1 - q0 * l1) * il0
             q[U((i + 2) * L + l)] = (c2 - q0 * l2) * il0
-    direction(lanes, K, sc, res, wk, col, d)
+    direction(lanes, K, sc, res, wk, col, d, True)
     for l in range(L):
         a = min(1.0, 0.99 * wk.step[l])
         wk.step[l] = a if lanes.problem[l] >= 0 else 0.0
@@ -311,7 +335,6 @@ def iterate(lanes, K, sc, res, dirs, wk):
 @nb.njit(**JIT)
 def solve_lanes(lanes, sc, res, dirs, wk, K, steps, todo, out):
     """Solve problems ``todo`` in lock-step; ``status`` is ``FALLBACK`` where the QR kernel must redo one."""
-    n = 1 + 3 * K
     L = LANES
     nxt = 0
     while True:
@@ -326,7 +349,7 @@ def solve_lanes(lanes, sc, res, dirs, wk, K, steps, todo, out):
                     nxt += 1
                     load_lane(lanes, l, t, K, steps)
                     residuals(lanes, K, res, l, l + 1)
-                code = lane_status(lanes, res, l, n)
+                code = res.code[l]
                 if code == -1:
                     busy += 1
                     break
