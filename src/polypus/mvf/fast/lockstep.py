@@ -230,7 +230,10 @@ def direction(lanes, K, sc, res, wk, col, d, dual_row):
     n = 1 + 3 * K
     L = LANES
     r1, r2, r3, eta = wk.r1, wk.r2, wk.r3, wk.eta
-    apply_W(wk.q, wk.g, K, sc, False)
+    # Computed flags, not the literals True and False: numba compiles a kernel once per literal it is
+    # given (direction, with the whole solve inlined, twice).
+    forward = dual_row != dual_row
+    apply_W(wk.q, wk.g, K, sc, forward)
     for j in range(n):
         for l in range(L):
             r1[U(j * L + l)] = -eta[l] * res.rd[U(j * L + l)] - wk.g[U(j * L + l)]
@@ -242,7 +245,7 @@ def direction(lanes, K, sc, res, wk, col, d, dual_row):
     # W^-1 ds from the dual row (corrector) or from W dx + W^-1 ds = q (predictor),
     # the step to the boundary in the scaled space.
     Wdx, Wids = wk.Wdx, wk.Wids
-    apply_W(d.dx, Wdx, K, sc, False)
+    apply_W(d.dx, Wdx, K, sc, forward)
     if dual_row:
         A, ds = lanes.A, wk.ds
         for j in range(n):
@@ -253,7 +256,7 @@ def direction(lanes, K, sc, res, wk, col, d, dual_row):
                 ds[U(j * L + l)] = t
         for l in range(L):
             ds[U(0 * L + l)] += d.dtau[l]
-        apply_W(ds, Wids, K, sc, True)
+        apply_W(ds, Wids, K, sc, dual_row)  # True here
     else:
         for j in range(n):
             for l in range(L):
@@ -288,7 +291,8 @@ def iterate(lanes, K, sc, res, dirs, wk):
         wk.eta[l] = 1.0
         wk.rk[l] = -lanes.tau[l] * lanes.kap[l]
     # With the dtau column: -W^2 dx1 + A^T dy1 = c, A dx1 = b.
-    direction(lanes, K, sc, res, wk, col, d, False)
+    corrector = K >= 0  # True, computed (see direction)
+    direction(lanes, K, sc, res, wk, col, d, not corrector)
     for l in range(L):
         a = min(1.0, wk.step[l])
         wk.sigma[l] = (1.0 - a) ** 3
@@ -315,7 +319,7 @@ def iterate(lanes, K, sc, res, dirs, wk):
             il0 = 1.0 / l0
             q[U((i + 1) * L + l)] = (c1 - q0 * l1) * il0
             q[U((i + 2) * L + l)] = (c2 - q0 * l2) * il0
-    direction(lanes, K, sc, res, wk, col, d, True)
+    direction(lanes, K, sc, res, wk, col, d, corrector)
     for l in range(L):
         a = min(1.0, 0.99 * wk.step[l])
         wk.step[l] = a if lanes.problem[l] >= 0 else 0.0
