@@ -71,3 +71,6 @@ PROGRESS_CHUNK_STEPS = 20_000
 
 #: Grid points along the moving parts of a path in ``polypus retime`` (TOPP-RA's discretisation).
 RETIME_GRID_POINTS = 500
+
+#: Most threads ``polypus reproduce`` solves its scenarios on (no more than the machine's cores).
+REPRODUCE_THREADS = 4
