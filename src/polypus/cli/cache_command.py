@@ -15,12 +15,12 @@ from .common import console, guarded
 @guarded
 def cache(clear: Annotated[bool, typer.Option("--clear", help="remove every compiled kernel")] = False,
           compile_now: Annotated[bool, typer.Option("--compile", help="compile the fast solver's kernels now "
-                                                    "(about a minute; a no-op where they are compiled)")] = False,
+                                                    "(a minute or two; a no-op where they are compiled)")] = False,
           ) -> None:
     """Show (or --clear, or --compile) the compiled kernels' cache: one directory per kernel package and digest.
 
     The next run after --clear compiles the solver again where a job is large enough to earn it back
-    (about 30 processor-seconds for a trajectory, twice that for every path); smaller jobs with the
+    (about 30 processor-seconds for a trajectory, 90 for every path); smaller jobs with the
     solver "auto" take Clarabel until the kernels are compiled. Do not clear while another polypus
     process runs: one that is compiling could fail to save its kernels.
     """
@@ -34,7 +34,7 @@ def cache(clear: Annotated[bool, typer.Option("--clear", help="remove every comp
             raise InputError("--compile: the fast solver is not available here (numba does not import)")
         from ..mvf.fast.readiness import compile_kernels
 
-        with console.status("compiling the fast solver's kernels (about a minute)..."):
+        with console.status("compiling the fast solver's kernels (a minute or two)..."):
             seconds = compile_kernels()
         console.print(f"the fast solver's kernels are ready ({seconds:.1f} s)", highlight=False)
     rows = numba_cache.entries()

@@ -52,7 +52,7 @@ def note_compile(solver: str) -> None:
     from ..mvf.fast.readiness import kernels_compiled
 
     if not kernels_compiled():
-        Console(stderr=True).print("compiling the fast solver's kernels, once on this machine (about a minute; "
+        Console(stderr=True).print("compiling the fast solver's kernels, once on this machine (a minute or two; "
                                    "`polypus cache --compile` does it ahead of a job)", highlight=False,
                                    soft_wrap=True)
 
