@@ -68,3 +68,15 @@ def test_a_command_says_when_the_fast_solver_is_about_to_compile(not_compiled):
     assert "compiling the fast solver's kernels, once on this machine" in said.output
     quiet = runner.invoke(app, ["solve", "paper-box-T0.6", "--dt", "0.01", "--solver", "clarabel"])
     assert "compiling" not in quiet.output
+
+
+def test_reproduce_says_its_solver_before_it_solves(not_compiled, tmp_path):
+    seen = []
+    from polypus.studies.reproduce import run_paper_scenarios
+
+    results, _ = run_paper_scenarios(on_solver=lambda used, steps: seen.append((used, steps)))
+    assert seen == [("clarabel", sum(len(r.kinematics.t_s) for r in results.values()))]
+    assert {r.solver for r in results.values()} == {"clarabel"}
+    said = runner.invoke(app, ["reproduce", "--out", str(tmp_path)])
+    assert said.exit_code == 0, said.output
+    assert said.output.index("solver auto: Clarabel for these 23,548 steps") < said.output.index("polypus vs the paper")

@@ -113,8 +113,8 @@ def reproduce(
                                      write_outputs)
 
     with console.status("solving the paper's scenarios..."):
-        results, rows = run_paper_scenarios(solver, contact)
-    _say_solver(solver, next(iter(results.values())).solver, sum(len(r.kinematics.t_s) for r in results.values()))
+        results, rows = run_paper_scenarios(solver, contact, on_solver=lambda used, steps: _say_solver(solver, used,
+                                                                                                       steps))
     table = Table("scenario", "quantity", "paper", "polypus", "difference", title="polypus vs the paper")
     for row in rows:
         fmt = lambda v: "-" if v is None else f"{v:.2f}"  # noqa: E731

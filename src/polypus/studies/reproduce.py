@@ -6,7 +6,7 @@ import os
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Sequence
+from typing import Callable, Sequence
 
 import numpy as np
 
@@ -100,18 +100,23 @@ def comparison_rows(prepared, result: ScenarioResult, solver: str) -> list[Compa
     return rows
 
 
-def run_paper_scenarios(solver: str = DEFAULT_SOLVER,
-                        contact: str | None = None) -> tuple[dict[str, ScenarioResult], list[ComparisonRow]]:
+def run_paper_scenarios(solver: str = DEFAULT_SOLVER, contact: str | None = None,
+                        on_solver: Callable[[str, int], None] | None = None
+                        ) -> tuple[dict[str, ScenarioResult], list[ComparisonRow]]:
     """Solve every paper scenario (under the contact model ``contact``, default rigid); return the results
     and the comparison table.
 
     The scenarios are solved by one solver, :func:`~polypus.mvf.registry.solver_for_job` of all their
     steps (about 24,000): "auto" is the fast solver where its kernels are compiled on this machine, else
-    Clarabel (a compile would cost more than the job). Each result's ``solver`` names the one used.
+    Clarabel (a compile would cost more than the job). Each result's ``solver`` names the one used;
+    ``on_solver(solver, steps)`` is told it before anything is solved.
     """
     prepared_all = [prepare(with_contact_model(load_scenario(name), contact)) for name in paper_scenario_names()]
     # One solver for the whole job (its size decides "auto" where the fast kernels are not compiled yet).
-    solver = solver_for_job(solver, sum(len(p.wrench) for p in prepared_all))
+    steps = sum(len(p.wrench) for p in prepared_all)
+    solver = solver_for_job(solver, steps)
+    if on_solver is not None:
+        on_solver(solver, steps)
 
     def solve_one(prepared) -> tuple[ScenarioResult, list[ComparisonRow]]:
         result = solve_prepared(prepared, solver, unique_forces=True)  # its CSVs carry the binding cups
