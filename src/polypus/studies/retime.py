@@ -70,8 +70,6 @@ MAX_REPAIRS = 30
 SPEED_CAP_RETRIES = 3
 #: Relative excess at an interval's middle that the repair removes (the O(Δ²) error of the grid below it).
 MIDPOINT_RTOL = 1e-4
-#: Default number of grid points along the moving parts of the path.
-DEFAULT_GRID_POINTS = RETIME_GRID_POINTS
 
 
 # --------------------------------------------------------------------- the path's rates
@@ -240,7 +238,7 @@ def retime(
     vacuum_kPa: float = DEFAULT_VACUUM_KPA,
     safety_factor: float = DEFAULT_SAFETY_FACTOR,
     solver: str = DEFAULT_SOLVER,
-    grid_points: int = DEFAULT_GRID_POINTS,
+    grid_points: int = RETIME_GRID_POINTS,
     joint_limits: bool = False,
     contact: str | None = None,
     directions: int = 7,
