@@ -28,7 +28,7 @@ import numba as nb
 import numpy as np
 
 from .constants import JIT
-from .lane_state import LANES, U
+from .lane_state import LANES, U, larger, running_max
 
 L = LANES
 
@@ -62,7 +62,7 @@ def scaled_step(sc, du, dw, K, out):
     lb, lni, lc = sc.lb, sc.lni, sc.lc
     for l in range(L):
         f = lni[U(0 * L + l)]
-        out[l] = max(max(-du[U(0 * L + l)] * f, -dw[U(0 * L + l)] * f), 0.0)
+        out[l] = larger(larger(-du[U(0 * L + l)] * f, -dw[U(0 * L + l)] * f), 0.0)
     for k in range(K):
         i = 1 + 3 * k
         for l in range(L):
@@ -79,7 +79,7 @@ def scaled_step(sc, du, dw, K, out):
             w = (t + d0) * c
             r1, r2 = d1 - w * b1, d2 - w * b2
             sw = (math.sqrt(r1 * r1 + r2 * r2) - t) * f
-            out[l] = max(out[l], max(su, sw))
+            out[l] = running_max(out[l], larger(su, sw))
     for l in range(L):
         out[l] = 1.0 / out[l] if out[l] > 0.0 else np.inf
 
@@ -356,26 +356,18 @@ def _cholesky(sc):
 
 
 @nb.njit(**JIT)
-def normal_solve(lanes, K, sc, r1, r2, d, g, col, pair):
-    """``-W^2 dx + A^T dy = r1``, ``A dx = r2`` in every lane; with ``pair`` also the ``dtau`` column ``col``.
+def normal_solve(lanes, K, sc, r1, r2, d, g):
+    """``-W^2 dx + A^T dy = r1``, ``A dx = r2`` in every lane; ``g`` receives ``W^-1 r1``.
 
-    ``M dy = r2 + B^T-weighted (W^-1 r1)`` and ``dx = W^-1 (B dy - W^-1 r1)``;
-    ``g`` receives ``W^-1 r1``. The column solves ``r1 = c = e_0``,
-    ``r2 = b``: its ``W^-1 r1`` is ``1 / e_0`` on the ``Fv`` entry alone, so it
-    adds nothing to the cones' terms of the right-hand side, and its
-    back-substitution shares the predictor's pass over ``B``.
+    ``M dy = r2 + B^T g`` and ``dx = W^-1 (B dy - g)``.
     """
-    B, Lf, v, ei, b = sc.B, sc.L, sc.v, sc.ei, lanes.b
-    dx, dy, cx, cy = d.dx, d.dy, col.dx, col.dy
+    B, v, ei, dy = sc.B, sc.v, sc.ei, d.dy
     L = LANES
     for l in range(L):
-        f = ei[U(0 * L + l)]
-        g0 = r1[U(0 * L + l)] * f
+        g0 = r1[U(0 * L + l)] * ei[U(0 * L + l)]
         g[U(0 * L + l)] = g0
         for r in range(6):
             dy[U(r * L + l)] = r2[U(r * L + l)] + B[U((0 * 6 + r) * L + l)] * g0
-            if pair:
-                cy[U(r * L + l)] = b[U(r * L + l)] + B[U((0 * 6 + r) * L + l)] * f
     for k in range(K):
         i = 1 + 3 * k
         for l in range(L):
@@ -389,44 +381,53 @@ def normal_solve(lanes, K, sc, r1, r2, d, g, col, pair):
             g[U(i * L + l)], g[U((i + 1) * L + l)], g[U((i + 2) * L + l)] = g0, g1, g2
             for r in range(6):
                 dy[U(r * L + l)] += B[U((i * 6 + r) * L + l)] * g0 + B[U(((i + 1) * 6 + r) * L + l)] * g1 + B[U(((i + 2) * 6 + r) * L + l)] * g2
-    _triangular_solves(Lf, dy)
-    if pair:
-        _triangular_solves(Lf, cy)
+    _triangular_solves(sc.L, dy)
+    _back_substitute(sc, K, dy, g, d.dx)
+
+
+@nb.njit(**JIT)
+def column_solve(lanes, K, sc, col, gc):
+    """The ``dtau`` column ``col``: :func:`normal_solve` of ``r1 = c = e_0``, ``r2 = b``.
+
+    Its ``W^-1 r1`` is ``1 / e_0`` on the ``Fv`` entry alone (``gc``, whose cone
+    entries stay zero), so only that entry enters ``M dy = b + B^T gc``.
+    """
+    B, ei, b, cy = sc.B, sc.ei, lanes.b, col.dy
+    L = LANES
+    for l in range(L):
+        f = ei[U(0 * L + l)]
+        gc[U(0 * L + l)] = f
+        for r in range(6):
+            cy[U(r * L + l)] = b[U(r * L + l)] + B[U((0 * 6 + r) * L + l)] * f
+    _triangular_solves(sc.L, cy)
+    _back_substitute(sc, K, cy, gc, col.dx)
+
+
+@nb.njit(**JIT)
+def _back_substitute(sc, K, y, g, dx):
+    """``dx = W^-1 (B y - g)`` in every lane."""
+    B, v, ei = sc.B, sc.v, sc.ei
+    L = LANES
     for l in range(L):
         u0 = -g[U(0 * L + l)]
-        w0 = -ei[U(0 * L + l)]
         for r in range(6):
-            u0 += B[U((0 * 6 + r) * L + l)] * dy[U(r * L + l)]
-            w0 += B[U((0 * 6 + r) * L + l)] * cy[U(r * L + l)]
+            u0 += B[U((0 * 6 + r) * L + l)] * y[U(r * L + l)]
         dx[U(0 * L + l)] = u0 * ei[U(0 * L + l)]
-        if pair:
-            cx[U(0 * L + l)] = w0 * ei[U(0 * L + l)]
     for k in range(K):
         i = 1 + 3 * k
         for l in range(L):
             u0, u1, u2 = -g[U(i * L + l)], -g[U((i + 1) * L + l)], -g[U((i + 2) * L + l)]
-            w0, w1, w2 = 0.0, 0.0, 0.0
             for r in range(6):
-                yr = dy[U(r * L + l)]
+                yr = y[U(r * L + l)]
                 u0 += B[U((i * 6 + r) * L + l)] * yr
                 u1 += B[U(((i + 1) * 6 + r) * L + l)] * yr
                 u2 += B[U(((i + 2) * 6 + r) * L + l)] * yr
-                if pair:
-                    yr = cy[U(r * L + l)]
-                    w0 += B[U((i * 6 + r) * L + l)] * yr
-                    w1 += B[U(((i + 1) * 6 + r) * L + l)] * yr
-                    w2 += B[U(((i + 2) * 6 + r) * L + l)] * yr
             f = ei[U((k + 1) * L + l)]
             v0, v1, v2 = v[U((k * 3 + 0) * L + l)], -v[U((k * 3 + 1) * L + l)], -v[U((k * 3 + 2) * L + l)]
             vu = v0 * u0 + v1 * u1 + v2 * u2
             dx[U(i * L + l)] = f * (2.0 * v0 * vu - u0)
             dx[U((i + 1) * L + l)] = f * (2.0 * v1 * vu + u1)
             dx[U((i + 2) * L + l)] = f * (2.0 * v2 * vu + u2)
-            if pair:
-                vu = v0 * w0 + v1 * w1 + v2 * w2
-                cx[U(i * L + l)] = f * (2.0 * v0 * vu - w0)
-                cx[U((i + 1) * L + l)] = f * (2.0 * v1 * vu + w1)
-                cx[U((i + 2) * L + l)] = f * (2.0 * v2 * vu + w2)
 
 
 @nb.njit(**JIT)
@@ -461,17 +462,22 @@ def _triangular_solves(Lf, dy):
 
 
 @nb.njit(**JIT)
-def kkt_solve(lanes, K, sc, col, den, r1, r2, r3, d, g, kt, pair):
+def kkt_solve(lanes, K, sc, col, den, r1, r2, r3, d, g, kt, gc, with_column):
     """The reduced KKT system of the embedding (the ``dtau`` column ``col`` eliminated).
 
-    With ``pair`` the column is solved too (:func:`normal_solve`), and its
-    Schur complement ``den = c^T dx1 - kappa / tau - b^T dy1`` formed (``kt``: ``kappa / tau``).
+    ``with_column`` (the predictor) solves the column first (:func:`column_solve`,
+    same factorisation) and forms its Schur complement ``den = c^T dx1 - kappa / tau - b^T dy1``
+    (``kt``: ``kappa / tau``); the corrector reuses both. The flag is tested outside
+    every lane loop: inside one, LLVM keeps the test and turns each store it guards
+    into a masked store (``vmaskmovpd``, several times slower than a store on AMD's cores).
     """
-    normal_solve(lanes, K, sc, r1, r2, d, g, col, pair)
+    if with_column:
+        column_solve(lanes, K, sc, col, gc)
+    normal_solve(lanes, K, sc, r1, r2, d, g)
     b, dx, dy, dtau = lanes.b, d.dx, d.dy, d.dtau
     n = 1 + 3 * K
     L = LANES
-    if pair:
+    if with_column:
         for l in range(L):
             t = col.dx[U(0 * L + l)] - kt[l]
             for r in range(6):

@@ -5,7 +5,10 @@ from __future__ import annotations
 import math
 from typing import NamedTuple
 
+import numba as nb
 import numpy as np
+
+from .constants import JIT
 
 #: Problems advanced together. The lane loops have this constant trip count,
 #: large enough that the compiler vectorises them instead of unrolling them.
@@ -20,6 +23,35 @@ LANES = 32
 U = np.uint64
 #: Status of a lane handed back to the QR kernel.
 FALLBACK = -2
+
+
+# numba's builtin max and min compare through an internal call whose status is
+# checked by a switch; a loop that holds one is never vectorised (LLVM's
+# remarks: "call instruction cannot be vectorized"). The selects below are the
+# builtins' own rule, so the same values, NaN included (a NaN second argument
+# is never taken, a NaN first one is kept), and vectorise as compare-and-blend.
+@nb.njit(inline="always", **JIT)
+def larger(a, b):
+    """``max(a, b)`` as numba's builtin computes it: ``b if b > a else a``."""
+    return b if b > a else a
+
+
+@nb.njit(inline="always", **JIT)
+def running_max(a, b):
+    """``larger(a, b)`` for a maximum kept in an array, ``m[l] = running_max(m[l], v)``.
+
+    Of ``m[l] = larger(m[l], v)`` LLVM makes a store only where ``v`` is larger,
+    which leaves the loop scalar or makes a masked store (``vmaskmovpd``, several
+    times slower than a store on AMD's cores). Adding ``0.0`` (exact: it changes
+    nothing but a ``-0.0`` into ``0.0``) keeps the store unconditional.
+    """
+    return (b if b > a else a) + 0.0
+
+
+@nb.njit(inline="always", **JIT)
+def smaller(a, b):
+    """``min(a, b)`` as numba's builtin computes it: ``b if b < a else a``."""
+    return b if b < a else a
 
 
 class Lanes(NamedTuple):
@@ -82,6 +114,7 @@ class Work(NamedTuple):
     r2: np.ndarray  # (6, L)
     r3: np.ndarray  # (L,)
     g: np.ndarray  # (n, L) W^-1 r1
+    gc: np.ndarray  # (n, L) W^-1 c of the dtau column (1 / e_0 on the Fv entry, zero on the cones)
     q: np.ndarray  # (n, L) complementarity right-hand side, lam \ rc
     Wdx: np.ndarray  # (n, L) W dx of the last direction (the affine one in the corrector's right-hand side)
     Wids: np.ndarray  # (n, L) W^-1 ds = q - W dx
@@ -112,6 +145,6 @@ def lane_workspace(K: int) -> tuple:
                  f(n, 6, L), f(6, 6, L), np.ones(L, dtype=np.bool_))
     res = Residuals(f(6, L), f(n, L), f(L), f(L), f(L), f(L), f(L), f(L), f(L), np.full(L, -1, dtype=np.int64))
     dirs = tuple(Direction(f(n, L), f(6, L), f(L)) for _ in range(2))  # the dtau column, the step
-    wk = Work(f(n, L), f(6, L), f(L), f(n, L), f(n, L), f(n, L), f(n, L), f(n, L), f(L), f(L), np.ones(L), f(L),
+    wk = Work(f(n, L), f(6, L), f(L), f(n, L), f(n, L), f(n, L), f(n, L), f(n, L), f(n, L), f(L), f(L), np.ones(L), f(L),
               np.ones(L), f(L), f(L))
     return lanes, sc, res, dirs, wk

@@ -29,8 +29,8 @@ import numpy as np
 
 from .constants import INFEASIBLE, JIT, MAX_ITER, OPTIMAL, TOL_FEAS, TOL_GAP, TOL_INFEAS
 from .ipm import ipm_solve, ipm_work
-from .lane_algebra import apply_W, factor_normal, kkt_solve, normal_solve, nt_scaling, scaled_step
-from .lane_state import FALLBACK, LANES, U
+from .lane_algebra import apply_W, factor_normal, kkt_solve, nt_scaling, scaled_step
+from .lane_state import FALLBACK, LANES, U, larger, running_max, smaller
 
 L = LANES
 #: Distance inside the cones of the shifted least-squares start (:func:`load_lane`).
@@ -44,33 +44,40 @@ def residuals(lanes, K, res, lo, hi):
     rp, rd = res.rp, res.rd
     n = 1 + 3 * K
     pres, dres, cres, by, xs, xn = res.pres, res.dres, res.cert, res.by, res.rg, res.xnorm
-    # rp = A x - b tau, rd = A^T y + s - c tau, x^T s, max |x|, max |rd| in one pass over A.
+    # rp = A x - b tau, rd = A^T y + s - c tau, x^T s, max |x|, max |rd| in one pass over A; column 0
+    # (the one with c) on its own, so that no lane loop tests j (see .lane_state.running_max).
     for l in range(lo, hi):
-        by[U(l)] = 0.0
-        xs[U(l)] = 0.0
-        xn[U(l)] = 0.0
-        dres[U(l)] = 0.0
-        cres[U(l)] = 0.0
-        pres[U(l)] = 0.0
+        bl = 0.0
+        x0 = x[U(0 * L + l)]
+        t = s[U(0 * L + l)]
         for r in range(6):
-            rp[U(r * L + l)] = -b[U(r * L + l)] * tau[U(l)]
-            by[U(l)] += b[U(r * L + l)] * y[U(r * L + l)]
-    for j in range(n):
+            bl += b[U(r * L + l)] * y[U(r * L + l)]
+            rp[U(r * L + l)] = -b[U(r * L + l)] * tau[U(l)] + A[U((0 * 6 + r) * L + l)] * x0
+            t += A[U((0 * 6 + r) * L + l)] * y[U(r * L + l)]
+        t = t - tau[U(l)]
+        by[U(l)] = bl
+        rd[U(0 * L + l)] = t
+        xs[U(l)] = x0 * s[U(0 * L + l)]
+        xn[U(l)] = larger(0.0, abs(x0))
+        dres[U(l)] = larger(0.0, abs(t))
+        cres[U(l)] = 0.0
+    for j in range(1, n):
         for l in range(lo, hi):
             xj = x[U(j * L + l)]
             t = s[U(j * L + l)]
             for r in range(6):
                 rp[U(r * L + l)] += A[U((j * 6 + r) * L + l)] * xj
                 t += A[U((j * 6 + r) * L + l)] * y[U(r * L + l)]
-            t = t - tau[U(l)] if j == 0 else t
             rd[U(j * L + l)] = t
             xs[U(l)] += xj * s[U(j * L + l)]
-            xn[U(l)] = max(xn[U(l)], abs(xj))
-            dres[U(l)] = max(dres[U(l)], abs(t))
-            cres[U(l)] = max(cres[U(l)], abs(t)) if j > 0 else cres[U(l)]
+            xn[U(l)] = running_max(xn[U(l)], abs(xj))
+            dres[U(l)] = running_max(dres[U(l)], abs(t))
+            cres[U(l)] = running_max(cres[U(l)], abs(t))
     for l in range(lo, hi):
+        p = 0.0
         for r in range(6):
-            pres[U(l)] = max(pres[U(l)], abs(rp[U(r * L + l)]))
+            p = larger(p, abs(rp[U(r * L + l)]))
+        pres[U(l)] = p
         res.mu[U(l)] = (xs[U(l)] + tau[U(l)] * kap[U(l)]) / (K + 2.0)
         res.rg[U(l)] = x[U(0 * L + l)] - by[U(l)] + kap[U(l)]
     status_codes(lanes, res, lo, hi)
@@ -93,8 +100,8 @@ def status_codes(lanes, res, lo, hi):
         by = res.by[U(l)]
         gap = abs(pcost - by / tl)
         opt = ((res.pres[U(l)] / tl <= TOL_FEAS * (1.0 + res.xnorm[U(l)] / tl)) & (res.dres[U(l)] / tl <= TOL_FEAS)
-               & (gap <= TOL_GAP * max(1.0, abs(pcost))))
-        cert = max(cres[U(l)], abs(res.rd[U(0 * L + l)] + tl))
+               & (gap <= TOL_GAP * larger(1.0, abs(pcost))))
+        cert = larger(cres[U(l)], abs(res.rd[U(0 * L + l)] + tl))
         infeasible = (by > 0.0) & (cert <= TOL_INFEAS * by)
         c = FALLBACK if lanes.iters[U(l)] >= MAX_ITER else -1
         c = INFEASIBLE if infeasible else c
@@ -111,7 +118,7 @@ def shift_lane(v, l, K, margin):
     alpha = -v[U(0 * L + l)]
     for k in range(K):
         i = 1 + 3 * k
-        alpha = max(alpha, math.sqrt(v[U((i + 1) * L + l)] ** 2 + v[U((i + 2) * L + l)] ** 2) - v[U(i * L + l)])
+        alpha = larger(alpha, math.sqrt(v[U((i + 1) * L + l)] ** 2 + v[U((i + 2) * L + l)] ** 2) - v[U(i * L + l)])
     if alpha >= -margin:
         v[U(0 * L + l)] += margin + alpha
         for k in range(K):
@@ -225,7 +232,7 @@ def direction(lanes, K, sc, res, wk, col, d, dual_row):
     the complementarity row instead, the dual residual lagged and the QR
     kernel redid 18 of the 10^4 agreement problems instead of 4. The
     predictor also solves the ``dtau`` column ``col`` and its Schur
-    complement (same factorisation, one pass over ``B``: :func:`.lane_algebra.normal_solve`).
+    complement (same factorisation: :func:`.lane_algebra.column_solve`).
     """
     n = 1 + 3 * K
     L = LANES
@@ -241,7 +248,7 @@ def direction(lanes, K, sc, res, wk, col, d, dual_row):
         for r in range(6):
             r2[U(r * L + l)] = -eta[l] * res.rp[U(r * L + l)]
         r3[l] = -eta[l] * res.rg[l] - wk.rk[l] / lanes.tau[l]
-    kkt_solve(lanes, K, sc, col, wk.den, r1, r2, r3, d, wk.g, wk.kt, not dual_row)
+    kkt_solve(lanes, K, sc, col, wk.den, r1, r2, r3, d, wk.g, wk.kt, wk.gc, not dual_row)
     # W^-1 ds from the dual row (corrector) or from W dx + W^-1 ds = q (predictor),
     # the step to the boundary in the scaled space.
     Wdx, Wids = wk.Wdx, wk.Wids
@@ -265,10 +272,10 @@ def direction(lanes, K, sc, res, wk, col, d, dual_row):
         wk.dkap[l] = (wk.rk[l] - lanes.kap[l] * d.dtau[l]) / lanes.tau[l]
     scaled_step(sc, Wdx, Wids, K, wk.step)
     for l in range(L):
-        a = wk.step[l]
-        a = min(a, -lanes.tau[l] / d.dtau[l]) if d.dtau[l] < 0.0 else a
-        a = min(a, -lanes.kap[l] / wk.dkap[l]) if wk.dkap[l] < 0.0 else a
-        wk.step[l] = a
+        a, tl, kl = wk.step[l], lanes.tau[l], lanes.kap[l]  # loaded unconditionally: no masked loads
+        a = smaller(a, -tl / d.dtau[l]) if d.dtau[l] < 0.0 else a
+        a = smaller(a, -kl / wk.dkap[l]) if wk.dkap[l] < 0.0 else a
+        wk.step[l] = a + 0.0  # a >= 0: exact, and an unconditional store (see .lane_state.running_max)
 
 
 @nb.njit(**JIT)
@@ -294,7 +301,7 @@ def iterate(lanes, K, sc, res, dirs, wk):
     corrector = K >= 0  # True, computed (see direction)
     direction(lanes, K, sc, res, wk, col, d, not corrector)
     for l in range(L):
-        a = min(1.0, wk.step[l])
+        a = smaller(1.0, wk.step[l])
         wk.sigma[l] = (1.0 - a) ** 3
     # Mehrotra corrector: q = lam \ (-lam o lam + sigma mu e - (W dx_a) o (W^-1 ds_a)).
     mu, sigma, Wd = res.mu, wk.sigma, wk.Wdx
@@ -321,7 +328,7 @@ def iterate(lanes, K, sc, res, dirs, wk):
             q[U((i + 2) * L + l)] = (c2 - q0 * l2) * il0
     direction(lanes, K, sc, res, wk, col, d, corrector)
     for l in range(L):
-        a = min(1.0, 0.99 * wk.step[l])
+        a = smaller(1.0, 0.99 * wk.step[l])
         wk.step[l] = a if lanes.problem[l] >= 0 else 0.0
     x, s, y, ds = lanes.x, lanes.s, lanes.y, wk.ds
     for j in range(n):
