@@ -36,6 +36,7 @@ import numba as nb
 import numpy as np
 
 from .constants import JIT, KERNEL, TOL_FEAS, TOL_GAP
+from .minmax import larger
 from .warm import _chol_solve, forces, nearest_multipliers
 
 
@@ -53,7 +54,7 @@ def certify_forces(A, m, b, K, x, y, ax):
     n = 1 + 3 * K
     xnorm = 0.0
     for j in range(n):
-        xnorm = max(xnorm, abs(x[j]))
+        xnorm = larger(xnorm, abs(x[j]))
     xtol = TOL_FEAS * (1.0 + xnorm)
     ok = x[0] >= -xtol
     for k in range(K):
@@ -68,7 +69,7 @@ def certify_forces(A, m, b, K, x, y, ax):
         ax[r] = t
         ok = ok and abs(t - b[r]) <= xtol
         by += b[r] * y[r]
-    return ok and abs(x[0] - by) <= TOL_GAP * max(1.0, abs(x[0]))
+    return ok and abs(x[0] - by) <= TOL_GAP * larger(1.0, abs(x[0]))
 
 
 @nb.njit(**JIT)

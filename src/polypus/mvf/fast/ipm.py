@@ -26,6 +26,7 @@ from .constants import (INFEAS_INACC, INFEASIBLE, JIT, KERNEL, MAX_ITER, MAX_ITE
                         REFINE_RTOL, TOL_FEAS, TOL_GAP, TOL_INFEAS, TOL_REDUCED)
 from .linalg import (KktFactor, RefineWork, _matvec, _rmatvec, form_qr, kkt_factor, kkt_refine, kkt_solve, qr_kkt,
                      refine_work)
+from .minmax import larger, smaller
 
 
 class IpmWork(NamedTuple):
@@ -69,7 +70,7 @@ def cold_start(m, b, P_min, s_hat, y_hat, K, x, y, s):
     alpha = -x[0]
     for k in range(K):
         i = 1 + 3 * k
-        alpha = max(alpha, -_soc_margin(x[i], x[i + 1], x[i + 2]))
+        alpha = larger(alpha, -_soc_margin(x[i], x[i + 1], x[i + 2]))
     if alpha >= 0.0:
         x[0] += 1.0 + alpha
         for k in range(K):
@@ -89,7 +90,7 @@ def embedding_residuals(A, m, b, K, x, y, s, tau, kap, rp, rd):
     by = 0.0
     for r in range(m):
         rp[r] -= b[r] * tau
-        pres = max(pres, abs(rp[r]))
+        pres = larger(pres, abs(rp[r]))
         by += b[r] * y[r]
     _rmatvec(A, y, rd, m, n)
     for j in range(n):
@@ -99,9 +100,9 @@ def embedding_residuals(A, m, b, K, x, y, s, tau, kap, rp, rd):
     xs = 0.0
     xnorm = 0.0
     for j in range(n):
-        dres = max(dres, abs(rd[j]))
+        dres = larger(dres, abs(rd[j]))
         xs += x[j] * s[j]
-        xnorm = max(xnorm, abs(x[j]))
+        xnorm = larger(xnorm, abs(x[j]))
     rg = x[0] - by + kap
     mu = (xs + tau * kap) / (K + 2.0)  # barrier degree K + 1, plus the tau-kappa pair
     return pres, dres, by, rg, mu, xnorm
@@ -112,12 +113,12 @@ def termination(n, x0, tau, pres, dres, by, xnorm, rd):
     """OPTIMAL or INFEASIBLE (Farkas: ``-A^T y = s - (rd + c tau)`` in the cone, ``b^T y > 0``), else -1."""
     pcost = x0 / tau
     gap = abs(pcost - by / tau)
-    if pres / tau <= TOL_FEAS * (1.0 + xnorm / tau) and dres / tau <= TOL_FEAS and gap <= TOL_GAP * max(1.0, abs(pcost)):
+    if pres / tau <= TOL_FEAS * (1.0 + xnorm / tau) and dres / tau <= TOL_FEAS and gap <= TOL_GAP * larger(1.0, abs(pcost)):
         return OPTIMAL
     if by > 0.0:
         cert = 0.0
         for j in range(n):
-            cert = max(cert, abs(rd[j] + (tau if j == 0 else 0.0)))
+            cert = larger(cert, abs(rd[j] + (tau if j == 0 else 0.0)))
         if cert <= TOL_INFEAS * by:
             return INFEASIBLE
     return -1
@@ -143,12 +144,12 @@ def _direction(A, m, b, K, x, s, tau, kap, eta, rk, rg, w, den):
     # and one refinement of M alone left 1e-6 primal residuals.
     rmax = abs(r3)
     for j in range(n):
-        rmax = max(rmax, abs(r1[j]))
+        rmax = larger(rmax, abs(r1[j]))
     for r in range(m):
-        rmax = max(rmax, abs(r2[r]))
+        rmax = larger(rmax, abs(r2[r]))
     for _ in range(MAX_REFINE):
         ct, done = kkt_refine(A, kkt, w.ref, m, n, K, b, den, kap / tau, r1, r2, r3, dx, dy, dtau,
-                              REFINE_RTOL * rmax, min(REFINE_RTOL * rmax, 1e-2 * TOL_FEAS * tau))
+                              REFINE_RTOL * rmax, smaller(REFINE_RTOL * rmax, 1e-2 * TOL_FEAS * tau))
         dtau += ct
         if done:
             break
@@ -157,11 +158,11 @@ def _direction(A, m, b, K, x, s, tau, kap, eta, rk, rg, w, den):
         ds[j] = -eta * w.rd[j] - ds[j]
     ds[0] += dtau
     dkap = (rk - kap * dtau) / tau
-    amax = min(_max_step(x, dx, K), _max_step(s, ds, K))
+    amax = smaller(_max_step(x, dx, K), _max_step(s, ds, K))
     if dtau < 0.0:
-        amax = min(amax, -tau / dtau)
+        amax = smaller(amax, -tau / dtau)
     if dkap < 0.0:
-        amax = min(amax, -kap / dkap)
+        amax = smaller(amax, -kap / dkap)
     return dtau, dkap, amax
 
 
@@ -203,13 +204,13 @@ def newton_step(A, m, b, K, x, y, s, tau, kap, rg, mu, w):
     for j in range(n):
         w.q[j] = -w.lam[j]
     dtau, dkap, amax = _direction(A, m, b, K, x, s, tau, kap, 1.0, -tau * kap, rg, w, den)
-    sigma = (1.0 - min(1.0, amax)) ** 3
+    sigma = (1.0 - smaller(1.0, amax)) ** 3
     _apply_W(w.dx, w.Wdxa, K, kkt.vv, kkt.et)
     # Mehrotra corrector.
     _corrector_target(K, sigma, mu, w)
     rk = -tau * kap + sigma * mu - dtau * dkap
     dtau, dkap, amax = _direction(A, m, b, K, x, s, tau, kap, 1.0 - sigma, rk, rg, w, den)
-    step = min(1.0, 0.99 * amax)
+    step = smaller(1.0, 0.99 * amax)
     if not (step > 1e-12):
         return tau, kap, False
     for j in range(n):
@@ -277,20 +278,20 @@ def reduced_status(A, m, b, x, y, s, tau, kap, n, rp, rd):
     pres = 0.0
     by = 0.0
     for r in range(m):
-        pres = max(pres, abs(rp[r] - b[r] * tau))
+        pres = larger(pres, abs(rp[r] - b[r] * tau))
         by += b[r] * y[r]
     _rmatvec(A, y, rd, m, n)
     dres = 0.0
     for j in range(n):
-        dres = max(dres, abs(rd[j] + s[j] - (tau if j == 0 else 0.0)))
+        dres = larger(dres, abs(rd[j] + s[j] - (tau if j == 0 else 0.0)))
     pcost = x[0] / tau
     gap = abs(pcost - by / tau)
-    if pres <= TOL_REDUCED * tau and dres <= TOL_REDUCED * tau and gap <= TOL_REDUCED * max(1.0, abs(pcost)):
+    if pres <= TOL_REDUCED * tau and dres <= TOL_REDUCED * tau and gap <= TOL_REDUCED * larger(1.0, abs(pcost)):
         return OPTIMAL_INACC
     if by > 0.0:
         cert = 0.0
         for j in range(n):
-            cert = max(cert, abs(rd[j] + s[j]))
+            cert = larger(cert, abs(rd[j] + s[j]))
         if cert <= TOL_REDUCED * by:
             return INFEAS_INACC
     return NUMERICAL

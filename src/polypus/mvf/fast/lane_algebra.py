@@ -28,7 +28,8 @@ import numba as nb
 import numpy as np
 
 from .constants import JIT
-from .lane_state import LANES, U, larger, running_max
+from .lane_state import LANES, U
+from .minmax import larger, running_max
 
 L = LANES
 

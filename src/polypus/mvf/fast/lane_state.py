@@ -5,10 +5,7 @@ from __future__ import annotations
 import math
 from typing import NamedTuple
 
-import numba as nb
 import numpy as np
-
-from .constants import JIT
 
 #: Problems advanced together. The lane loops have this constant trip count,
 #: large enough that the compiler vectorises them instead of unrolling them.
@@ -23,35 +20,6 @@ LANES = 32
 U = np.uint64
 #: Status of a lane handed back to the QR kernel.
 FALLBACK = -2
-
-
-# numba's builtin max and min compare through an internal call whose status is
-# checked by a switch; a loop that holds one is never vectorised (LLVM's
-# remarks: "call instruction cannot be vectorized"). The selects below are the
-# builtins' own rule, so the same values, NaN included (a NaN second argument
-# is never taken, a NaN first one is kept), and vectorise as compare-and-blend.
-@nb.njit(inline="always", **JIT)
-def larger(a, b):
-    """``max(a, b)`` as numba's builtin computes it: ``b if b > a else a``."""
-    return b if b > a else a
-
-
-@nb.njit(inline="always", **JIT)
-def running_max(a, b):
-    """``larger(a, b)`` for a maximum kept in an array, ``m[l] = running_max(m[l], v)``.
-
-    Of ``m[l] = larger(m[l], v)`` LLVM makes a store only where ``v`` is larger,
-    which leaves the loop scalar or makes a masked store (``vmaskmovpd``, several
-    times slower than a store on AMD's cores). Adding ``0.0`` (exact: it changes
-    nothing but a ``-0.0`` into ``0.0``) keeps the store unconditional.
-    """
-    return (b if b > a else a) + 0.0
-
-
-@nb.njit(inline="always", **JIT)
-def smaller(a, b):
-    """``min(a, b)`` as numba's builtin computes it: ``b if b < a else a``."""
-    return b if b < a else a
 
 
 class Lanes(NamedTuple):

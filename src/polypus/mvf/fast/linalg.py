@@ -17,6 +17,7 @@ import numpy as np
 
 from .cones import _apply_W, _apply_Winv
 from .constants import JIT, KERNEL
+from .minmax import larger
 
 
 class KktFactor(NamedTuple):
@@ -208,10 +209,10 @@ def kkt_refine(A, fac, ref, m, n, K, b, den, kt, r1, r2, r3, dx, dy, dtau, thr, 
         e3 += b[r] * dy[r]
     err = abs(e3)
     for j in range(n):
-        err = max(err, abs(e1[j]))
+        err = larger(err, abs(e1[j]))
     err2 = 0.0
     for r in range(m):
-        err2 = max(err2, abs(e2[r]))
+        err2 = larger(err2, abs(e2[r]))
     if err <= thr and err2 <= thr2:
         return 0.0, True
     ct = kkt_solve(fac, m, n, K, b, den, e1, e2, e3, ex, ey)

@@ -30,7 +30,8 @@ import numpy as np
 from .constants import INFEASIBLE, JIT, MAX_ITER, OPTIMAL, TOL_FEAS, TOL_GAP, TOL_INFEAS
 from .ipm import ipm_solve, ipm_work
 from .lane_algebra import apply_W, factor_normal, kkt_solve, nt_scaling, scaled_step
-from .lane_state import FALLBACK, LANES, U, larger, running_max, smaller
+from .lane_state import FALLBACK, LANES, U
+from .minmax import larger, running_max, smaller
 
 L = LANES
 #: Distance inside the cones of the shifted least-squares start (:func:`load_lane`).
@@ -45,7 +46,7 @@ def residuals(lanes, K, res, lo, hi):
     n = 1 + 3 * K
     pres, dres, cres, by, xs, xn = res.pres, res.dres, res.cert, res.by, res.rg, res.xnorm
     # rp = A x - b tau, rd = A^T y + s - c tau, x^T s, max |x|, max |rd| in one pass over A; column 0
-    # (the one with c) on its own, so that no lane loop tests j (see .lane_state.running_max).
+    # (the one with c) on its own, so that no lane loop tests j (see .minmax.running_max).
     for l in range(lo, hi):
         bl = 0.0
         x0 = x[U(0 * L + l)]
@@ -275,7 +276,7 @@ def direction(lanes, K, sc, res, wk, col, d, dual_row):
         a, tl, kl = wk.step[l], lanes.tau[l], lanes.kap[l]  # loaded unconditionally: no masked loads
         a = smaller(a, -tl / d.dtau[l]) if d.dtau[l] < 0.0 else a
         a = smaller(a, -kl / wk.dkap[l]) if wk.dkap[l] < 0.0 else a
-        wk.step[l] = a + 0.0  # a >= 0: exact, and an unconditional store (see .lane_state.running_max)
+        wk.step[l] = a + 0.0  # a >= 0: exact, and an unconditional store (see .minmax.running_max)
 
 
 @nb.njit(**JIT)

@@ -23,6 +23,7 @@ import numpy as np
 
 from .cones import _soc_margin
 from .constants import JIT, KERNEL, TOL_FEAS, TOL_GAP
+from .minmax import larger
 
 
 #: Cup states of the active set.
@@ -88,11 +89,11 @@ def classify(A, m, K, x, y, cls, xrtol):
     xmax = abs(x[0])
     for k in range(K):
         i = 1 + 3 * k
-        xmax = max(xmax, math.sqrt(x[i] * x[i] + x[i + 1] * x[i + 1] + x[i + 2] * x[i + 2]))
+        xmax = larger(xmax, math.sqrt(x[i] * x[i] + x[i + 1] * x[i + 1] + x[i + 2] * x[i + 2]))
     s0 = 1.0
     for r in range(m):
         s0 -= A[r, 0] * y[r]
-    smax = max(1.0, abs(s0))
+    smax = larger(1.0, abs(s0))
     for k in range(K):
         i = 1 + 3 * k
         u0 = 0.0
@@ -202,7 +203,7 @@ def certify(A, m, b, K, x, y, s):
     n = 1 + 3 * K
     xnorm = 0.0
     for j in range(n):
-        xnorm = max(xnorm, abs(x[j]))
+        xnorm = larger(xnorm, abs(x[j]))
     xtol = TOL_FEAS * (1.0 + xnorm)
     pres = 0.0
     by = 0.0
@@ -210,7 +211,7 @@ def certify(A, m, b, K, x, y, s):
         t = -b[r]
         for j in range(n):
             t += A[r, j] * x[j]
-        pres = max(pres, abs(t))
+        pres = larger(pres, abs(t))
         by += b[r] * y[r]
     if not (pres <= xtol):
         return False
@@ -229,7 +230,7 @@ def certify(A, m, b, K, x, y, s):
             return False
         if not (_soc_margin(s[i], s[i + 1], s[i + 2]) >= -TOL_FEAS):
             return False
-    return abs(x[0] - by) <= TOL_GAP * max(1.0, abs(x[0]))
+    return abs(x[0] - by) <= TOL_GAP * larger(1.0, abs(x[0]))
 
 
 @nb.njit(**KERNEL)
@@ -237,7 +238,7 @@ def _chol_sd(N, q, dinv):
     """In-place semidefinite Cholesky of the symmetric ``N[:q, :q]`` (lower triangle)."""
     dmax = 0.0
     for a in range(q):
-        dmax = max(dmax, N[a, a])
+        dmax = larger(dmax, N[a, a])
     thr = WARM_PIVOT_RTOL * dmax
     for j in range(q):
         d = N[j, j]
@@ -313,7 +314,7 @@ def _warm_kkt(A, m, b, K, cls, fvact, y, lam, p, Mt, r, nus, J, N, F, d, dq, din
                 row += 1
         fmax = 0.0
         for a in range(q):
-            fmax = max(fmax, abs(F[a]))
+            fmax = larger(fmax, abs(F[a]))
         if fmax <= WARM_RES_TOL:
             return True
         if it == 7:
@@ -416,7 +417,7 @@ def warm_step(A, m, b, K, cls, fvact, x, y, s, ww):
             return -1
         rmax = 0.0
         for j in range(p):
-            rmax = max(rmax, abs(r[j]))
+            rmax = larger(rmax, abs(r[j]))
         _gram_chol(Mt, p, m, L, dinv)
         if rmax <= WARM_RES_TOL:
             ok = True
