@@ -8,8 +8,12 @@ from typing import NamedTuple
 import numpy as np
 
 #: Problems advanced together. The lane loops have this constant trip count,
-#: large enough that the compiler vectorises them instead of unrolling them.
-LANES = 32
+#: large enough that the compiler vectorises them instead of unrolling them
+#: and that each loop's set-up (the overlap tests between its arrays) is paid
+#: for many lanes. Once every lane loop was vectorised, 64 lanes took 0.92x
+#: the time of 32 on the cold 6-cup set and 128 lanes no less than 32 (paired
+#: rounds, ``benchmarks/bench_solver.py``'s set); 16 were slower.
+LANES = 64
 #: Index type of the flat lane arrays. Entry ``(row, l)`` of a block of
 #: ``LANES`` problems is ``x[U(row * LANES + l)]``: with the lane stride a
 #: compile-time constant and an unsigned index (numba adds no negative-index
