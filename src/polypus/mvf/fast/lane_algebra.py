@@ -106,10 +106,11 @@ def nt_scaling(x, s, K, sc):
         for l in range(L):
             a0, a1, a2 = x[U(i * L + l)], x[U((i + 1) * L + l)], x[U((i + 2) * L + l)]
             b0, b1, b2 = s[U(i * L + l)], s[U((i + 1) * L + l)], s[U((i + 2) * L + l)]
-            na = math.sqrt(a1 * a1 + a2 * a2)
-            nb_ = math.sqrt(b1 * b1 + b2 * b2)
-            detx = (a0 - na) * (a0 + na)
-            dets = (b0 - nb_) * (b0 + nb_)
+            # det = u0^2 - |u1:|^2: the same relative error, about eps u0^2 / det, as
+            # (u0 - |u1:|)(u0 + |u1:|), without its two square roots (this loop is bound by
+            # square roots: 0.84x its time). The QR kernel's scaling (cones.py) keeps the product.
+            detx = a0 * a0 - (a1 * a1 + a2 * a2)
+            dets = b0 * b0 - (b1 * b1 + b2 * b2)
             ok[l] = ok[l] and detx > 0.0 and dets > 0.0 and a0 > 0.0 and b0 > 0.0
             # One division and one square root give 1 / sqrt(det x), 1 / sqrt(det s),
             # f = 1 / sqrt(det lam) = (det x det s)^(-1/4) and e_k = (det s / det x)^(1/4).
