@@ -1,0 +1,91 @@
+"""Cold 6-cup steps of two source trees, timed in alternation (for a machine whose speed drifts).
+
+    python benchmarks/compare_cold.py OLD_SRC NEW_SRC [--rounds 40] [--geoms 100] [--steps 50]
+
+``OLD_SRC`` and ``NEW_SRC`` are ``src`` folders (for instance of ``git worktree add /tmp/old <commit>``).
+One process per tree loads ``bench_solver.py``'s random 6-cup set (100 grasps x 50 steps, the full
+benchmark's), compiles or loads its kernels and warms up; then the two are asked in turn, round after
+round, for one timing each: the lock-step kernel alone (``run_kernels(..., warm=False)``) and end to
+end (``solve_mvf_fast_many(..., warm=False)``), one core. Each round's ratio compares two runs a few
+tens of milliseconds apart, so a slow minute of the machine slows both; the median ratio over the
+rounds is the comparison, the best times are the speeds.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import subprocess
+import sys
+import time
+
+import numpy as np
+
+
+def child(n_geoms: int, steps: int) -> None:
+    """Serve timings on stdin/stdout: one line in, ``kernel_us end_to_end_us`` per problem out."""
+    from polypus.bench import _batched, random_problems
+    from polypus.mvf.fast.api import run_kernels, solve_mvf_fast_many
+
+    groups = random_problems(seed=2025, n_geoms=n_geoms, steps=steps, cups=6)
+    _, batch = _batched(groups)
+    p, n, mu = (np.stack([g[i] for g in groups]) for i in range(3))
+    w = np.stack([g[3] for g in groups])
+    N = len(batch.geo)
+    run_kernels(batch, 1, False)
+    solve_mvf_fast_many(p, n, mu, w, threads=1, warm=False)
+    print("ready", flush=True)
+    for _ in sys.stdin:
+        t0 = time.perf_counter()
+        run_kernels(batch, 1, False)
+        kernel = time.perf_counter() - t0
+        t0 = time.perf_counter()
+        solve_mvf_fast_many(p, n, mu, w, threads=1, warm=False)
+        total = time.perf_counter() - t0
+        print(f"{1e6 * kernel / N:.4f} {1e6 * total / N:.4f}", flush=True)
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("old_src")
+    ap.add_argument("new_src")
+    ap.add_argument("--rounds", type=int, default=40)
+    ap.add_argument("--geoms", type=int, default=100)
+    ap.add_argument("--steps", type=int, default=50)
+    ap.add_argument("--child", action="store_true", help=argparse.SUPPRESS)
+    args = ap.parse_args()
+    if args.child:
+        child(args.geoms, args.steps)
+        return
+    for src in (args.old_src, args.new_src):
+        if not os.path.isdir(os.path.join(src, "polypus")):
+            ap.error(f"{src}: no polypus package in this folder (give a tree's src folder)")
+    procs = []
+    for src in (args.old_src, args.new_src):
+        print(f"loading {src} (compiles its kernels if they are not cached: about a minute)", file=sys.stderr)
+        proc = subprocess.Popen([sys.executable, __file__, src, src, "--child", "--geoms", str(args.geoms),
+                                 "--steps", str(args.steps)], stdin=subprocess.PIPE, stdout=subprocess.PIPE,
+                                text=True, env=dict(os.environ, PYTHONPATH=src))
+        if proc.stdout.readline().strip() != "ready":
+            sys.exit(f"{src}: the timing process failed to start")
+        procs.append(proc)
+    times = np.zeros((2, args.rounds, 2))
+    for r in range(args.rounds):
+        for i in (0, 1) if r % 2 == 0 else (1, 0):  # alternate who goes first
+            procs[i].stdin.write("go\n")
+            procs[i].stdin.flush()
+            times[i, r] = [float(v) for v in procs[i].stdout.readline().split()]
+    for proc in procs:
+        proc.stdin.close()
+        proc.wait()
+    print(f"cold 6-cup steps, {args.geoms * args.steps} problems, 1 core, us per problem, {args.rounds} rounds")
+    for name, t in zip(("old", "new"), times):
+        print(f"  {name}: kernel best {t[:, 0].min():.2f} median {np.median(t[:, 0]):.2f} | "
+              f"end to end best {t[:, 1].min():.2f} median {np.median(t[:, 1]):.2f}")
+    ratio = times[1] / times[0]
+    print(f"  new / old, median over rounds: kernel {np.median(ratio[:, 0]):.3f}x, "
+          f"end to end {np.median(ratio[:, 1]):.3f}x")
+
+
+if __name__ == "__main__":
+    main()
