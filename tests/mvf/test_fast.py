@@ -377,6 +377,32 @@ def test_cold_lockstep_independent_of_lane_order_and_threads():
     np.testing.assert_array_equal(a.mvf_N, c.mvf_N)
 
 
+def test_lockstep_start_residuals_are_those_of_the_residual_pass():
+    """load_lane sets the start's residuals in closed form: they are the residual pass's, to rounding.
+
+    Grasps of full and of reduced rank (collinear cups), on every lane.
+    """
+    from polypus.mvf.fast.api import _steps
+    from polypus.mvf.fast.lane_state import LANES, lane_workspace
+    from polypus.mvf.fast.lockstep import load_lane, residuals, start_points
+
+    rng = np.random.default_rng(23)
+    for kind in ("plate", "collinear"):
+        p, n = random_grasp(rng, 6, kind)
+        w = feasible_wrenches(rng, p, n, 0.5, LANES)
+        batch = prepare_batch([reduce_geometry(p, n, 0.5)], [w])
+        steps = _steps(batch)
+        lanes, sc, res, dirs, wk = lane_workspace(6)
+        start = start_points(steps, 6)
+        for l in range(LANES):
+            load_lane(lanes, l, l, 6, steps, start, res)
+        closed = [a.copy() for a in (res.rp, res.rd, res.rg, res.mu)]
+        assert (res.code == -1).all()
+        residuals(lanes, 6, res, 0, LANES)
+        for got, want in zip(closed, (res.rp, res.rd, res.rg, res.mu)):
+            np.testing.assert_allclose(got, want, rtol=1e-12, atol=1e-12)
+
+
 def test_cold_lockstep_infeasible_and_mixed():
     """Collinear cups under a torque about their line, mixed with feasible steps, cold."""
     p, n = _two_finger_line()

@@ -114,16 +114,29 @@ def shift_lane(v, l, K, margin):
     """ECOS-style: add ``(margin + alpha) e`` to lane ``l`` of ``v`` unless it is ``margin``-interior already.
 
     ``alpha = max(-v_0, max_k ||v_k,1:|| - v_k,0)`` is the distance of the
-    farthest block from its cone along ``e``; returns ``e^T v`` after the shift.
+    farthest block from its cone along ``e``; returns the multiple of ``e`` added (0 if none).
     """
     alpha = -v[U(0 * L + l)]
     for k in range(K):
         i = 1 + 3 * k
         alpha = larger(alpha, math.sqrt(v[U((i + 1) * L + l)] ** 2 + v[U((i + 2) * L + l)] ** 2) - v[U(i * L + l)])
-    if alpha >= -margin:
-        v[U(0 * L + l)] += margin + alpha
-        for k in range(K):
-            v[U((1 + 3 * k) * L + l)] += margin + alpha
+    if alpha < -margin:
+        return 0.0
+    add_e(v, l, K, margin + alpha)
+    return margin + alpha
+
+
+@nb.njit(**JIT)
+def add_e(v, l, K, a):
+    """``v += a e`` in lane ``l`` (``e``: 1 on ``Fv`` and on each cone's first entry)."""
+    v[U(0 * L + l)] += a
+    for k in range(K):
+        v[U((1 + 3 * k) * L + l)] += a
+
+
+@nb.njit(**JIT)
+def e_dot(v, l, K):
+    """``e^T v`` in lane ``l``."""
     ev = v[U(0 * L + l)]
     for k in range(K):
         ev += v[U((1 + 3 * k) * L + l)]
@@ -131,11 +144,31 @@ def shift_lane(v, l, K, margin):
 
 
 @nb.njit(**JIT)
-def load_lane(lanes, l, t, K, steps):
-    """Put step ``t`` of ``steps`` (:class:`.records.Steps`) in lane ``l`` at the cold start.
+def start_points(steps, K):
+    """Each grasp's least-squares slack ``s0 = c - A^T y_hat`` and ``A e``, for :func:`load_lane`."""
+    G, n = steps.A.shape[0], 1 + 3 * K
+    s0, Ae = np.empty((G, n)), np.empty((G, 6))
+    for g in range(G):
+        for j in range(n):
+            t = 1.0 if j == 0 else 0.0
+            for r in range(6):
+                t -= steps.A[g, r, j] * steps.yhat[g, r]
+            s0[g, j] = t
+        for r in range(6):
+            t = steps.A[g, r, 0]
+            for k in range(K):
+                t += steps.A[g, r, 1 + 3 * k]
+            Ae[g, r] = t
+    return s0, Ae
+
+
+@nb.njit(**JIT)
+def load_lane(lanes, l, t, K, steps, start, res):
+    """Put step ``t`` of ``steps`` (:class:`.records.Steps`) in lane ``l`` at the cold start, with its residuals.
 
     The least-squares points of :func:`.ipm.cold_start` -- minimum-norm
-    ``x = P b``, ``s = c - A^T y`` with ``y`` the least-squares dual -- are
+    ``x = P b``, ``s = c - A^T y`` with ``y`` the least-squares dual (``s``
+    from ``start``, :func:`start_points`) -- are
     shifted only just inside their cones (:data:`START_MARGIN`), then both
     along ``e`` by Mehrotra's balancing terms (Mehrotra 1992, sec. 7, for
     linear programs; here ``e`` is the cones' identity): ``x += (x^T s / 2 e^T s) e``,
@@ -143,42 +176,60 @@ def load_lane(lanes, l, t, K, steps):
     set by the problem rather than by the unit shift of ECOS and of
     :func:`.ipm.cold_start`, whose larger start cost about 0.8 iteration on
     the cold 6-cup set.
+
+    The start's residuals are known in closed form: with ``A P = I`` and
+    ``x = P b + dx e``, ``s = c - A^T y + ds e``, ``tau = kappa = 1``, they are
+    ``rp = A x - b = dx A e`` and ``rd = A^T y + s - c = ds e``, to rounding. They
+    are set here, without a pass over the lane (about a third of a microsecond,
+    the cost of loading it). They only steer the first iteration: the lane's
+    termination test waits for residuals computed from its iterate (``res.code``
+    is set to go on), so every answer is still certified by the residual pass.
     """
     g = steps.geo[t]
     A_all, P_all, b_all = steps.A, steps.P, steps.b
+    s0, Ae = start
     n = 1 + 3 * K
     A, b, x, s, y = lanes.A, lanes.b, lanes.x, lanes.s, lanes.y
     m = steps.m[g]
+    by = 0.0
     for r in range(6):
         b[U(r * L + l)] = b_all[t, r]
         lanes.pad[U(r * L + l)] = 0.0 if r < m else 1.0
         y[U(r * L + l)] = steps.yhat[g, r]
+        by += b_all[t, r] * steps.yhat[g, r]
         for j in range(n):
             A[U((j * 6 + r) * L + l)] = A_all[g, r, j]
     for j in range(n):
         t2 = 0.0
-        t3 = 1.0 if j == 0 else 0.0
         for r in range(6):
             t2 += P_all[g, j, r] * b[U(r * L + l)]
-            t3 -= A[U((j * 6 + r) * L + l)] * y[U(r * L + l)]
         x[U(j * L + l)] = t2
-        s[U(j * L + l)] = t3
-    ex = shift_lane(x, l, K, START_MARGIN)
-    es = shift_lane(s, l, K, START_MARGIN)
+        s[U(j * L + l)] = s0[g, j]
+    shift_x = shift_lane(x, l, K, START_MARGIN)
+    shift_s = shift_lane(s, l, K, START_MARGIN)
     xs = 0.0
     for j in range(n):
         xs += x[U(j * L + l)] * s[U(j * L + l)]
-    dx = 0.5 * xs / es
-    ds = 0.5 * xs / ex
-    x[U(0 * L + l)] += dx
-    s[U(0 * L + l)] += ds
-    for k in range(K):
-        x[U((1 + 3 * k) * L + l)] += dx
-        s[U((1 + 3 * k) * L + l)] += ds
+    dx = 0.5 * xs / e_dot(s, l, K)
+    ds = 0.5 * xs / e_dot(x, l, K)
+    add_e(x, l, K, dx)
+    add_e(s, l, K, ds)
     lanes.tau[l] = 1.0
     lanes.kap[l] = 1.0
     lanes.iters[l] = 0
     lanes.problem[l] = t
+    # The residuals of the start (see above).
+    for r in range(6):
+        res.rp[U(r * L + l)] = (shift_x + dx) * Ae[g, r]
+    for j in range(n):
+        res.rd[U(j * L + l)] = 0.0
+    add_e(res.rd, l, K, shift_s + ds)
+    xs = 0.0
+    for j in range(n):
+        xs += x[U(j * L + l)] * s[U(j * L + l)]
+    res.mu[U(l)] = (xs + 1.0) / (K + 2.0)
+    res.rg[U(l)] = x[U(0 * L + l)] - by + 1.0
+    res.code[U(l)] = -1
 
 
 @nb.njit(**JIT)
@@ -349,6 +400,7 @@ def solve_lanes(lanes, sc, res, dirs, wk, K, steps, todo, out):
     """Solve problems ``todo`` in lock-step; ``status`` is ``FALLBACK`` where the QR kernel must redo one."""
     L = LANES
     nxt = 0
+    start = start_points(steps, K)
     while True:
         residuals(lanes, K, res, 0, L)
         busy = 0
@@ -359,8 +411,7 @@ def solve_lanes(lanes, sc, res, dirs, wk, K, steps, todo, out):
                         break
                     t = todo[nxt]
                     nxt += 1
-                    load_lane(lanes, l, t, K, steps)
-                    residuals(lanes, K, res, l, l + 1)
+                    load_lane(lanes, l, t, K, steps, start, res)
                 code = res.code[l]
                 if code == -1:
                     busy += 1
