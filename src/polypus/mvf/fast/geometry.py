@@ -135,7 +135,7 @@ def reduce_geometry_many(p_G: np.ndarray, n_G: np.ndarray, mu) -> list[ReducedGe
     mus = np.asarray(mu, dtype=float)
     if mus.shape != (B,):
         mus = np.broadcast_to(mus, (B,))
-    grasps = [array_key(p_G[b], n_G[b]) for b in range(B)]
+    grasps = _grasp_keys(p_G, n_G)
     keys = [(float(mus[b]), grasp) for b, grasp in enumerate(grasps)]
     out: list = [_RECENT.get(k) for k in keys]
     # Each new (grasp, µ) reduced once, however many of the B share it (a sweep's cases of one µ).
@@ -150,6 +150,14 @@ def reduce_geometry_many(p_G: np.ndarray, n_G: np.ndarray, mu) -> list[ReducedGe
     return out
 
 
+def _grasp_keys(p_G: np.ndarray, n_G: np.ndarray) -> list[tuple]:
+    """``array_key(p_G[b], n_G[b])`` of every grasp ``b`` (the same keys), without its per-array lookups."""
+    shape, dtype = p_G.shape[1:], p_G.dtype.str
+    rows_p = np.ascontiguousarray(p_G).reshape(len(p_G), -1)
+    rows_n = np.ascontiguousarray(n_G).reshape(len(n_G), -1)
+    return [((shape, dtype, a.tobytes()), (shape, dtype, c.tobytes())) for a, c in zip(rows_p, rows_n)]
+
+
 def _reduce_many(p_G: np.ndarray, n_G: np.ndarray, mus: np.ndarray, grasps: list[tuple]) -> list[ReducedGeometry]:
     """The reductions of :func:`reduce_geometry_many`, computed (``grasps``: each grasp's key, for
     :func:`_grasp_matrix`)."""
@@ -161,7 +169,9 @@ def _reduce_many(p_G: np.ndarray, n_G: np.ndarray, mus: np.ndarray, grasps: list
     A_full[:, :, 1:] = cups.reshape(6, B, 3 * K).transpose(1, 0, 2)
     A_full[:, :, 0] = -A_full[:, :, 1::3].sum(axis=2)
     A_full[:, :, 1::3] /= mus[:, None, None]
-    U, sig, _ = np.linalg.svd(A_full, full_matrices=True)
+    # U is 6 x 6 either way once there are 6 columns or more; the reduced SVD skips the full V
+    # (19 x 19 for 6 cups) and gives the same U and singular values.
+    U, sig, _ = np.linalg.svd(A_full, full_matrices=A_full.shape[2] < 6)
     rank = np.where(sig[:, 0] > 0, (sig > RANK_RTOL * sig[:, :1]).sum(axis=1), 0)
     out: list = [None] * B
     full = np.flatnonzero(rank == 6)
