@@ -7,11 +7,13 @@ tolerances and termination tests; a start closer to the cones' boundary,
 see :func:`load_lane`), with the Newton systems
 solved by a Cholesky factorisation of the normal matrix (see
 :mod:`.lane_algebra`) and not refined (see :func:`direction`); the
-predictor solves the ``dtau`` column alongside (one pass over ``B`` for
-both), the step to the cones' boundary is taken in the scaled space
-(ECOS's line search, :func:`.lane_algebra.scaled_step`), and the
-termination tests run over every lane at once (:func:`status_codes`). A
-finished lane takes the next problem at once. A lane that the Cholesky path
+predictor solves the ``dtau`` column too (same factorisation), the step to
+the cones' boundary is taken in the scaled space (ECOS's line search,
+:func:`.lane_algebra.scaled_step`), and the termination tests run over
+every lane at once (:func:`status_codes`). Every loop over lanes is
+vectorised: no builtin ``max`` or ``min`` in one (:mod:`.minmax`), no
+run-time flag tested inside one. A finished lane takes the next problem at
+once, with the start's residuals in closed form. A lane that the Cholesky path
 cannot finish -- a collapsed pivot, an iterate leaving the cone, a vanishing
 step, the iteration limit -- is solved again from the start by the QR kernel
 of :mod:`.ipm`, so every answer still ends with the same optimality or
