@@ -473,18 +473,17 @@ def kkt_solve(lanes, K, sc, col, den, r1, r2, r3, d, g, kt, gc, with_column):
     every lane loop: inside one, LLVM keeps the test and turns each store it guards
     into a masked store (``vmaskmovpd``, several times slower than a store on AMD's cores).
     """
-    if with_column:
-        column_solve(lanes, K, sc, col, gc)
-    normal_solve(lanes, K, sc, r1, r2, d, g)
     b, dx, dy, dtau = lanes.b, d.dx, d.dy, d.dtau
     n = 1 + 3 * K
     L = LANES
     if with_column:
+        column_solve(lanes, K, sc, col, gc)
         for l in range(L):
             t = col.dx[U(0 * L + l)] - kt[l]
             for r in range(6):
                 t -= b[U(r * L + l)] * col.dy[U(r * L + l)]
             den[l] = t
+    normal_solve(lanes, K, sc, r1, r2, d, g)
     for l in range(L):
         t = r3[l] - dx[U(0 * L + l)]
         for r in range(6):

@@ -12,7 +12,8 @@ import numpy as np
 #: and that each loop's set-up (the overlap tests between its arrays) is paid
 #: for many lanes. Once every lane loop was vectorised, 64 lanes took 0.92x
 #: the time of 32 on the cold 6-cup set and 128 lanes no less than 32 (paired
-#: rounds, ``benchmarks/bench_solver.py``'s set); 16 were slower.
+#: rounds on ``benchmarks/bench_solver.py``'s set, as ``benchmarks/compare_cold.py``
+#: times them); 16 were slower.
 LANES = 64
 #: Index type of the flat lane arrays. Entry ``(row, l)`` of a block of
 #: ``LANES`` problems is ``x[U(row * LANES + l)]``: with the lane stride a
