@@ -22,12 +22,15 @@ import time
 import numpy as np
 
 
-def child(n_geoms: int, steps: int) -> None:
-    """Serve timings on stdin/stdout: one line in, ``kernel_us end_to_end_us`` per problem out."""
+def child(n_geoms: int, steps: int, seed: int) -> None:
+    """Serve timings on stdin/stdout: one line in, ``kernel_us end_to_end_us`` per problem out.
+
+    Runs in the tree under test, so it uses only what older trees have too (``random_problems``).
+    """
     from polypus.bench import _batched, random_problems
     from polypus.mvf.fast.api import run_kernels, solve_mvf_fast_many
 
-    groups = random_problems(seed=2025, n_geoms=n_geoms, steps=steps, cups=6)
+    groups = random_problems(seed=seed, n_geoms=n_geoms, steps=steps, cups=6)
     _, batch = _batched(groups)
     p, n, mu = (np.stack([g[i] for g in groups]) for i in range(3))
     w = np.stack([g[3] for g in groups])
@@ -46,25 +49,26 @@ def child(n_geoms: int, steps: int) -> None:
 
 
 def main() -> None:
+    if sys.argv[1:2] == ["--child"]:  # python compare_cold.py --child GEOMS STEPS SEED, in the tree under test
+        child(*(int(v) for v in sys.argv[2:5]))
+        return
+    from polypus.bench import COLD_GRASPS, COLD_SEED, COLD_STEPS  # the parent's polypus: the set's definition
+
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("old_src")
     ap.add_argument("new_src")
     ap.add_argument("--rounds", type=int, default=40)
-    ap.add_argument("--geoms", type=int, default=100)
-    ap.add_argument("--steps", type=int, default=50)
-    ap.add_argument("--child", action="store_true", help=argparse.SUPPRESS)
+    ap.add_argument("--geoms", type=int, default=COLD_GRASPS)
+    ap.add_argument("--steps", type=int, default=COLD_STEPS)
     args = ap.parse_args()
-    if args.child:
-        child(args.geoms, args.steps)
-        return
     for src in (args.old_src, args.new_src):
         if not os.path.isdir(os.path.join(src, "polypus")):
             ap.error(f"{src}: no polypus package in this folder (give a tree's src folder)")
     procs = []
     for src in (args.old_src, args.new_src):
         print(f"loading {src} (compiles its kernels if they are not cached: about a minute)", file=sys.stderr)
-        proc = subprocess.Popen([sys.executable, __file__, src, src, "--child", "--geoms", str(args.geoms),
-                                 "--steps", str(args.steps)], stdin=subprocess.PIPE, stdout=subprocess.PIPE,
+        proc = subprocess.Popen([sys.executable, __file__, "--child", str(args.geoms), str(args.steps), str(COLD_SEED)],
+                                stdin=subprocess.PIPE, stdout=subprocess.PIPE,
                                 text=True, env=dict(os.environ, PYTHONPATH=src))
         if proc.stdout.readline().strip() != "ready":
             sys.exit(f"{src}: the timing process failed to start")

@@ -75,6 +75,15 @@ def random_problems(seed: int, n_geoms: int, steps: int, cups: int | None = None
     return out
 
 
+#: The cold 6-cup set of issue 13's target: its seed, and the full run's grasps and steps per grasp.
+COLD_SEED, COLD_GRASPS, COLD_STEPS = 2025, 100, 50
+
+
+def cold_problems(n_geoms: int = COLD_GRASPS, steps: int = COLD_STEPS):
+    """The cold 6-cup set: ``n_geoms`` random 6-cup grasps with ``steps`` unordered loads each."""
+    return random_problems(seed=COLD_SEED, n_geoms=n_geoms, steps=steps, cups=6)
+
+
 # ----------------------------------------------------------------------------
 # Timers
 # ----------------------------------------------------------------------------
@@ -325,7 +334,7 @@ def run_benchmark(quick: bool = False, full: bool = False) -> dict:
         time_problem("paper-sphere-4L (12 cups, dt 1 ms)", [sphere], sub_rebuild, sub_param, repeat),
         time_problem("random 6-24 cups", rand, max(1, sub_rebuild // 5), max(2, sub_param // 10), repeat),
     ]
-    cold6 = random_problems(seed=2025, n_geoms=20 if quick else 100, steps=20 if quick else 50, cups=6)
+    cold6 = cold_problems(20, 20) if quick else cold_problems()
     cold = time_cold_batched(cold6, max(2, sub_param // 10), repeat)
     kernel = time_trajectory_kernel(box, repeat)
     sizes = [100, 1_000, 10_000, 100_000] + ([1_000_000] if full else [])
