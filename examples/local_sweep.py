@@ -13,7 +13,7 @@ from pathlib import Path
 import pandas as pd
 
 from polypus.studies.sweep import parse_sweep
-from polypus.studies.sweep_run import open_client, run_sweep
+from polypus.studies.sweep_run import close_client, open_client, run_sweep
 from polypus.viz.report import sweep_report
 
 
@@ -31,8 +31,7 @@ def main(out: Path) -> None:
     try:
         run = run_sweep(sweep, out / "sweep.parquet", client)   # rerun: stored cases are skipped
     finally:
-        client.close()
-        cluster.close()
+        close_client(client, cluster)   # the workers stop before the scheduler, quietly
     print(f"solved {run.solved} cases in {run.elapsed_s:.1f} s")
 
     rows = pd.read_parquet(out / "sweep.parquet")

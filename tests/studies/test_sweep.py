@@ -16,7 +16,7 @@ from polypus.cli import app
 from polypus.files.resultstore import ResultStore
 from polypus.studies.sweep import SweepError, apply_overrides, load_sweep, parse_sweep, solve_batch
 from polypus.studies.sweep_run import (WORKER_MMAP_THRESHOLD_B, WORKER_TRIM_THRESHOLD_B, builtin_sweep_path,
-                                       open_client, run_sweep)
+                                       _stop_heartbeat, close_client, open_client, run_sweep)
 
 #: Coarse, short cases: about 0.05-0.1 s each with the reference solver.
 FAST_SET = {"dt_s": 0.02, "motion.hold_before_s": 0.0, "motion.hold_after_s": 0.0}
@@ -126,6 +126,17 @@ def test_a_grasp_that_cannot_hold_is_a_row_not_an_abort():
 # --- Dask ----------------------------------------------------------------------------------------
 
 
+def test_close_client_stops_the_heartbeats_then_closes_everything(capfd):
+    client, cluster = open_client(workers=1)
+    beating = lambda dask_worker: dask_worker.periodic_callbacks["heartbeat"].is_running()  # noqa: E731
+    assert list(client.run(beating).values()) == [True]
+    client.run(_stop_heartbeat)  # what close_client runs on every worker first
+    assert list(client.run(beating).values()) == [False]
+    close_client(client, cluster)
+    assert client.status == "closed" and cluster.status.name == "closed"
+    assert "Traceback" not in capfd.readouterr().err
+
+
 def test_killed_worker_mid_sweep_loses_and_duplicates_nothing(tmp_path):
     sweep = parse_sweep(small_sweep(6, 3))  # 18 cases
     serial = pd.DataFrame(solve_batch(sweep.cases, "reference", sweep.cups))
@@ -151,8 +162,7 @@ def test_killed_worker_mid_sweep_loses_and_duplicates_nothing(tmp_path):
         client.wait_for_workers(2, timeout=60)
         assert victim not in client.run(os.getpid).values()
     finally:
-        client.close()
-        cluster.close()
+        close_client(client, cluster)
     assert killed and run.complete
     df = pd.read_parquet(tmp_path / "r.parquet")
     assert len(df) == len(sweep.cases) and df["case_id"].is_unique

@@ -11,7 +11,7 @@ from rich.console import Console
 from ..files.resultstore import ResultStore
 from ..mvf.registry import resolve_solver
 from ..studies.sweep import SweepError, load_sweep
-from ..studies.sweep_run import open_client, progress_bar, run_sweep
+from ..studies.sweep_run import close_client, open_client, progress_bar, run_sweep
 from .common import EXIT_INCOMPLETE, EXIT_INTERRUPTED, ContactOpt, console, fail, guarded, note_compile
 
 
@@ -50,9 +50,7 @@ def sweep(
                                    f"to resume", highlight=False)
         raise typer.Exit(EXIT_INTERRUPTED)
     finally:
-        client.close()
-        if cluster is not None:
-            cluster.close()
+        close_client(client, cluster)
     if not run.complete:
         fail(f"{run.failed_batches} batch(es) failed on the cluster; rerun the same command to resume",
              EXIT_INCOMPLETE)

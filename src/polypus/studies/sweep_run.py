@@ -11,6 +11,7 @@ interrupted sweep resumes by running the same command again.
 
 from __future__ import annotations
 
+import contextlib
 import os
 import sys
 import time
@@ -69,6 +70,29 @@ def open_client(scheduler: str | None = None, workers: int | None = None):
         cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
                                dashboard_address=None, silence_logs=40)
     return Client(cluster), cluster
+
+
+def close_client(client, cluster) -> None:
+    """Close a client of :func:`open_client` and its local cluster, if it made one.
+
+    A local cluster's workers stop their heartbeats first. Otherwise one could
+    reach the scheduler while it removes that worker, and Dask would log the
+    refused heartbeat, with a traceback, on the user's terminal.
+    """
+    try:
+        if cluster is not None:
+            # A quieter shutdown is a nicety: a cluster that can no longer run it is closed all the same.
+            with contextlib.suppress(Exception):
+                client.run(_stop_heartbeat)
+    finally:
+        client.close()
+        if cluster is not None:
+            cluster.close()
+
+
+def _stop_heartbeat(dask_worker) -> None:
+    """Run on a worker: no more heartbeats to the scheduler (the cluster is about to close)."""
+    dask_worker.periodic_callbacks["heartbeat"].stop()
 
 
 #: Dask settings of the local cluster's workers: no statistical profiler sampling the solving thread every 10 ms.
@@ -246,9 +270,7 @@ def sweep_benchmark(
                 result_path = Path(tmp) / f"bench-{n}.parquet"
                 run = run_sweep(loaded, result_path, client, batch_size=batch_size)
             finally:
-                client.close()
-                if cluster is not None:
-                    cluster.close()
+                close_client(client, cluster)
             steps = int(pc.sum(ResultStore(result_path).read_table().column("steps")).as_py() or 0)
             out.append({"workers": n, "cases": run.solved, "steps": steps, "elapsed_s": run.elapsed_s,
                         "cases_per_s": run.solved / run.elapsed_s, "steps_per_s": steps / run.elapsed_s,
