@@ -171,6 +171,43 @@ def test_kernel_farkas_certificate():
     assert status == "optimal" and z[0] == pytest.approx(0.0, abs=1e-8)
 
 
+@pytest.mark.parametrize("kernel", ["qr", "cholesky"])
+def test_single_problem_kernels_farkas_certificate(kernel):
+    """The QR kernel and the Cholesky path detect infeasibility themselves, and agree on a feasible twin."""
+    status, _, y = solve_standard_form(np.array([[0.0, 1.0, 0.0, 0.0]]), np.array([-1.0]), 1, kernel=kernel)
+    assert status == "infeasible" and y @ [-1.0] == pytest.approx(1.0)
+    A = np.array([[0.0, 1.0, 0.0, 0.0], [0.0, 0.0, 1.0, 0.0]])
+    status, _, _ = solve_standard_form(A, np.array([1.0, 2.0]), 1, kernel=kernel)
+    assert status == "infeasible"
+    status, z, _ = solve_standard_form(A, np.array([2.0, 1.0]), 1, kernel=kernel)
+    assert status == "optimal" and z[0] == pytest.approx(0.0, abs=1e-8)
+
+
+def test_the_cholesky_path_hands_back_what_it_cannot_finish(flat_cups):
+    """Stopped short, the Cholesky path answers "fallback" (never a guess); the QR kernel its own verdict."""
+    p, n = flat_cups
+    rg = reduce_geometry(p, n, 0.5)
+    A, b = rg.A[: rg.m], rg.U[:, : rg.m].T @ np.array([1.0, 2.0, 30.0, 0.1, -0.2, 0.05])
+    full = {k: solve_standard_form(A, b, len(p), kernel=k) for k in ("qr", "cholesky")}
+    assert full["qr"][0] == full["cholesky"][0] == "optimal"
+    assert full["cholesky"][1][0] == pytest.approx(full["qr"][1][0], rel=1e-8)
+    assert solve_standard_form(A, b, len(p), kernel="cholesky", max_iter=2)[0] == "fallback"
+    # Two iterations from the start: not even the reduced accuracy the QR kernel would accept.
+    assert solve_standard_form(A, b, len(p), kernel="qr", max_iter=2)[0] == "numerical_error"
+    with pytest.raises(ValueError, match="kernel must be"):
+        solve_standard_form(A, b, len(p), kernel="lu")
+
+
+def test_trajectory_ipm_steps_take_the_cholesky_path(feasible_set):
+    """The warm drivers' interior-point steps: the Cholesky path, the QR kernel redoing very few."""
+    problems, _, _ = feasible_set
+    stats = [fast_path_stats(p, n, mu, w) for _, p, n, mu, w in problems]
+    ipm = sum(st["ipm_steps"] for st in stats)
+    redone = sum(st["qr_fallbacks"] for st in stats)
+    assert ipm > 5_000  # random order: most steps start cold
+    assert redone <= 0.02 * ipm, redone
+
+
 def test_closed_form_quasi_static_tilt():
     """6 coplanar cups, static tilt: 6 Fv = W cos(th) + W sin(th) / mu."""
     x, z = np.meshgrid([-0.2, 0.0, 0.2], [-0.05, 0.05])
@@ -419,12 +456,12 @@ def test_cold_lockstep_infeasible_and_mixed():
 
 def test_lockstep_farkas_certificate():
     """The lock-step kernel's own embedding detects infeasibility (no presolve, no QR)."""
-    status, _, y = solve_standard_form(np.array([[0.0, 1.0, 0.0, 0.0]]), np.array([-1.0]), 1, lockstep=True)
+    status, _, y = solve_standard_form(np.array([[0.0, 1.0, 0.0, 0.0]]), np.array([-1.0]), 1, kernel="lockstep")
     assert status == "infeasible" and y @ [-1.0] == pytest.approx(1.0)
     A = np.array([[0.0, 1.0, 0.0, 0.0], [0.0, 0.0, 1.0, 0.0]])
-    status, _, _ = solve_standard_form(A, np.array([1.0, 2.0]), 1, lockstep=True)
+    status, _, _ = solve_standard_form(A, np.array([1.0, 2.0]), 1, kernel="lockstep")
     assert status == "infeasible"
-    status, z, _ = solve_standard_form(A, np.array([2.0, 1.0]), 1, lockstep=True)
+    status, z, _ = solve_standard_form(A, np.array([2.0, 1.0]), 1, kernel="lockstep")
     assert status == "optimal" and z[0] == pytest.approx(0.0, abs=1e-8)
 
 

@@ -10,11 +10,11 @@ import numpy as np
 from ..clarabel import solve_mvf_clarabel
 from ...defaults import BINDING_RTOL
 from ..problem import MVFSolution, classify_contacts
-from .constants import MAX_ITERATIONS, NUMERICAL, STATUS_NAMES
+from .constants import FALLBACK, MAX_ITER, MAX_ITERATIONS, NUMERICAL, STATUS_NAMES
 from .drivers import CONTINUED, IPM, QR_REDONE, WARM, solve_chunk
 from .geometry import ReducedGeometry, reduce_geometry, reduce_geometry_many, shift_into_cone
 from .ipm import ipm_solve, ipm_work
-from .lane_state import FALLBACK, LANES, lane_workspace
+from .lane_state import LANES, lane_workspace
 from .lockstep import solve_cold, solve_lanes
 from .pool import run_all
 from .records import Results, Steps
@@ -316,15 +316,17 @@ def fast_path_stats(
     }
 
 
-def solve_standard_form(A: np.ndarray, b: np.ndarray, K: int, *, lockstep: bool = False
+def solve_standard_form(A: np.ndarray, b: np.ndarray, K: int, *, kernel: str = "qr", max_iter: int = MAX_ITER
                         ) -> tuple[str, np.ndarray, np.ndarray]:
-    """Run an interior-point kernel on one raw standard-form problem.
+    """Run one interior-point kernel on one raw standard-form problem.
 
     ``minimise z_0  s.t.  A z = b,  z_0 >= 0,  z_{3k+1:3k+4}`` in the Lorentz
     cone. No presolve: ``A`` (m x (1 + 3K), m <= 6) must have full row rank.
-    Meant for testing the kernels' own infeasibility certificates: the QR
-    kernel (default) or, with ``lockstep``, the lock-step Cholesky kernel
-    alone (``"fallback"`` where it would hand the problem to the QR kernel).
+    Meant for testing the kernels' own certificates: ``kernel`` is ``"qr"``
+    (the QR kernel), ``"cholesky"`` (the single-problem kernel's Cholesky path
+    alone) or ``"lockstep"`` (the lock-step Cholesky kernel alone); the last
+    two answer ``"fallback"`` where they would hand the problem to the QR
+    kernel. ``max_iter``: the single-problem kernels' iteration limit.
 
     Returns
     -------
@@ -335,6 +337,8 @@ def solve_standard_form(A: np.ndarray, b: np.ndarray, K: int, *, lockstep: bool 
         Dual solution, or the Farkas certificate (``b^T y = 1``,
         ``-A^T y`` in the cone) when infeasible.
     """
+    if kernel not in ("qr", "cholesky", "lockstep"):
+        raise ValueError(f"kernel must be 'qr', 'cholesky' or 'lockstep', got {kernel!r}")
     A = np.atleast_2d(np.asarray(A, dtype=float))
     m, n = A.shape
     Ap = np.zeros((6, n))
@@ -349,14 +353,17 @@ def solve_standard_form(A: np.ndarray, b: np.ndarray, K: int, *, lockstep: bool 
     y_hat = np.zeros(6)
     y_hat[:m] = np.linalg.solve(G, A @ c)
     s_hat = shift_into_cone(c - A.T @ y_hat[:m], K)
-    if lockstep:
+    if kernel == "lockstep":
         out = Results(np.full((1, n), np.nan), np.full((1, 6), np.nan), np.full(1, -1, dtype=np.int64),
                       np.zeros(1, dtype=np.int64), np.full(1, -1, dtype=np.int64))
         steps = Steps(Ap[None], np.array([m]), P[None], s_hat[None], y_hat[None], np.zeros(1, dtype=np.int64),
                       bp[None], np.ones(1), np.zeros(1, dtype=bool))
         solve_lanes(*lane_workspace(K), K, steps, np.zeros(1, dtype=np.int64), out)
-        name = "fallback" if out.status[0] == FALLBACK else str(STATUS_NAMES[out.status[0]])
-        return name, out.X[0], out.Y[0, :m].copy()
+        return _status_name(out.status[0]), out.X[0], out.Y[0, :m].copy()
     x, y, s = np.empty(n), np.zeros(6), np.empty(n)
-    st, _ = ipm_solve(Ap, m, bp, P, s_hat, y_hat, K, x, y, s, ipm_work(K))
-    return str(STATUS_NAMES[st]), x, y[:m].copy()
+    st, _ = ipm_solve(Ap, m, bp, P, s_hat, y_hat, K, x, y, s, ipm_work(K), kernel == "cholesky", max_iter)
+    return _status_name(st), x, y[:m].copy()
+
+
+def _status_name(code: int) -> str:
+    return "fallback" if code == FALLBACK else str(STATUS_NAMES[code])

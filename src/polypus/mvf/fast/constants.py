@@ -40,6 +40,9 @@ STATUS_NAMES = np.array(
     ]
 )
 
+#: Status of a problem that a Cholesky path hands back to the QR kernel (never in a result).
+FALLBACK = -2
+
 #: Interior-point tolerances (on the problem scaled so that ||b|| = 1).
 TOL_FEAS = 1e-10
 TOL_GAP = 1e-10

@@ -5,7 +5,8 @@ solve with the previous factorisation, :mod:`.continuation`), the warm
 path (active-set Newton from the previous solution, :mod:`.warm`), the
 interior-point method (:mod:`.ipm`). Every accepted answer is certified.
 ``path[t]`` records which one solved step ``t``: ``CONTINUED``, ``WARM``,
-``IPM`` (-1: presolved).
+``IPM``, or ``QR_REDONE`` where the interior-point method's Cholesky path
+handed the step to its QR kernel (-1: presolved).
 
 A driver has the kernels it calls compiled into it, and numba would check
 a kernel's own file only: :mod:`polypus.numba_cache` files every kernel of
@@ -19,7 +20,7 @@ from __future__ import annotations
 import numba as nb
 import numpy as np
 
-from .constants import JIT, OPTIMAL, OPTIMAL_INACC
+from .constants import FALLBACK, JIT, OPTIMAL, OPTIMAL_INACC
 from .continuation import continuation_operator, continue_step, refine_step
 from .ipm import ipm_solve, ipm_work
 from .warm import CLASSIFY_RTOL, CLASSIFY_RTOL_LOOSE, classify, warm_step, warm_work
@@ -54,7 +55,9 @@ def solve_chunk(steps, K, warm, start, stop, out):
     """Solve steps ``start:stop`` in sequence with one workspace.
 
     With ``warm``, each step first tries the continuation and the certified
-    warm start from the previous step's solution (same grasp). ``steps``:
+    warm start from the previous step's solution (same grasp), then the
+    interior-point method's Cholesky path, then its QR kernel; without, every
+    step goes to the QR kernel alone (the benchmark's baseline). ``steps``:
     :class:`.records.Steps`; ``out``: :class:`.records.Results`.
     """
     A_all, m_all, geo, b, bnorm, skip = steps.A, steps.m, steps.geo, steps.b, steps.bnorm, steps.skip
@@ -71,6 +74,8 @@ def solve_chunk(steps, K, warm, start, stop, out):
     # Initial values computed, not literal: a literal False or 0 passed on to
     # a kernel makes numba compile that kernel a second time for the literal.
     unset = warm != warm
+    # Along a trajectory the Cholesky path first; without warm starts (the benchmark's QR baseline) the QR alone.
+    cholesky = warm
     have = unset  # a previous solution of this grasp to start from
     fvact = unset
     fvact2 = unset
@@ -126,10 +131,15 @@ def solve_chunk(steps, K, warm, start, stop, out):
                 _accept(t, n, x, y, xp, yp, WARM, out)
                 prev_bn = bnorm[t]
                 continue
-        st, it = ipm_solve(A, m, b[t], steps.P[g], steps.shat[g], steps.yhat[g], K, x, y, s, w)
+        # The Cholesky path first, the QR kernel where it cannot finish (see .ipm).
+        st, it = ipm_solve(A, m, b[t], steps.P[g], steps.shat[g], steps.yhat[g], K, x, y, s, w, cholesky)
+        path[t] = IPM
+        if st == FALLBACK:
+            st, it2 = ipm_solve(A, m, b[t], steps.P[g], steps.shat[g], steps.yhat[g], K, x, y, s, w, not cholesky)
+            it += it2
+            path[t] = QR_REDONE
         status[t] = st
         iters[t] = it
-        path[t] = IPM
         rows = 0
         _store(t, n, x, y, X, Y)
         have = warm and (st == OPTIMAL or st == OPTIMAL_INACC)

@@ -4,8 +4,16 @@ Mehrotra predictor-corrector with Nesterov-Todd scaling; the Newton systems
 are solved through the Householder QR of ``W^-1 A^T`` with iterative
 refinement on the whole reduced KKT system. An infeasible problem ends with a
 Farkas certificate ``b^T y > 0``, ``-A^T y`` in the cone. This is the
-reference kernel of the package: the warm path falls back on it, and the
-lock-step kernel of :mod:`.lockstep` hands it the problems it cannot finish.
+reference kernel of the package: the lock-step kernel of :mod:`.lockstep`
+hands it the problems it cannot finish, and so does its own first try below.
+
+With ``cholesky`` the same iterations solve the Newton systems through the
+Cholesky factor of the normal matrix ``A W^-2 A^T`` instead, unrefined, as
+the lock-step kernel does: half the work of an iteration. The trajectory
+drivers try it first; a problem it cannot finish -- a collapsed pivot, a
+vanishing step, the iteration limit, only a reduced accuracy -- ends with
+``FALLBACK`` and is solved again from the start with the QR. Every answer is
+accepted by the same termination tests either way.
 
 One iteration is :func:`embedding_residuals` (and the termination test of
 :func:`termination`), then :func:`newton_step`: scaling, factorisation, the
@@ -22,10 +30,10 @@ import numba as nb
 import numpy as np
 
 from .cones import _apply_W, _lam_div, _max_step, _nt_scaling, _soc_margin
-from .constants import (INFEAS_INACC, INFEASIBLE, JIT, KERNEL, MAX_ITER, MAX_ITERATIONS, MAX_REFINE, NUMERICAL, OPTIMAL, OPTIMAL_INACC,
-                        REFINE_RTOL, TOL_FEAS, TOL_GAP, TOL_INFEAS, TOL_REDUCED)
-from .linalg import (KktFactor, RefineWork, _matvec, _rmatvec, form_qr, kkt_factor, kkt_refine, kkt_solve, qr_kkt,
-                     refine_work)
+from .constants import (FALLBACK, INFEAS_INACC, INFEASIBLE, JIT, KERNEL, MAX_ITER, MAX_ITERATIONS, MAX_REFINE, NUMERICAL,
+                        OPTIMAL, OPTIMAL_INACC, REFINE_RTOL, TOL_FEAS, TOL_GAP, TOL_INFEAS, TOL_REDUCED)
+from .linalg import (KktFactor, RefineWork, _matvec, _rmatvec, form_cholesky, form_qr, kkt_factor, kkt_refine, kkt_solve,
+                     reduced_kkt, refine_work)
 from .minmax import larger, smaller
 
 
@@ -125,10 +133,10 @@ def termination(n, x0, tau, pres, dres, by, xnorm, rd):
 
 
 @nb.njit(inline="always", **KERNEL)
-def _direction(A, m, b, K, x, s, tau, kap, eta, rk, rg, w, den):
+def _direction(A, m, b, K, x, s, tau, kap, eta, rk, rg, w, den, cholesky):
     """One Newton direction (``w.dx, w.dy, w.ds``) for the complementarity target ``w.q``, ``rk``.
 
-    Returns ``(dtau, dkap, largest step)``.
+    Returns ``(dtau, dkap, largest step)``. Refined with the QR only (see the module's docstring).
     """
     n = 1 + 3 * K
     dx, dy, ds, r1, r2, kkt = w.dx, w.dy, w.ds, w.r1, w.r2, w.kkt
@@ -138,7 +146,7 @@ def _direction(A, m, b, K, x, s, tau, kap, eta, rk, rg, w, den):
     for r in range(m):
         r2[r] = -eta * w.rp[r]
     r3 = -eta * rg - rk / tau
-    dtau = kkt_solve(kkt, m, n, K, b, den, r1, r2, r3, dx, dy)
+    dtau = kkt_solve(kkt, m, n, K, b, den, r1, r2, r3, dx, dy, cholesky)
     # Iterative refinement on the whole reduced KKT system, not only on the
     # normal equations: near the optimum W^{-2} spans many orders of magnitude
     # and one refinement of M alone left 1e-6 primal residuals.
@@ -147,7 +155,7 @@ def _direction(A, m, b, K, x, s, tau, kap, eta, rk, rg, w, den):
         rmax = larger(rmax, abs(r1[j]))
     for r in range(m):
         rmax = larger(rmax, abs(r2[r]))
-    for _ in range(MAX_REFINE):
+    for _ in range(0 if cholesky else MAX_REFINE):
         ct, done = kkt_refine(A, kkt, w.ref, m, n, K, b, den, kap / tau, r1, r2, r3, dx, dy, dtau,
                               REFINE_RTOL * rmax, smaller(REFINE_RTOL * rmax, 1e-2 * TOL_FEAS * tau))
         dtau += ct
@@ -183,19 +191,19 @@ def _corrector_target(K, sigma, mu, w):
 
 
 @nb.njit(inline="always", **KERNEL)
-def newton_step(A, m, b, K, x, y, s, tau, kap, rg, mu, w):
+def newton_step(A, m, b, K, x, y, s, tau, kap, rg, mu, w, cholesky):
     """Scale, factor, predict, correct and step; returns ``(tau, kappa, ok)`` (``ok`` False: numerical failure)."""
     n = 1 + 3 * K
     kkt = w.kkt
     if not _nt_scaling(x, s, K, w.wv, kkt.vv, kkt.et, w.lam):
         return tau, kap, False
-    if not form_qr(A, m, n, K, kkt):
+    if not (form_cholesky(A, m, n, K, kkt) if cholesky else form_qr(A, m, n, K, kkt)):
         return tau, kap, False
     # The dtau column: -W^2 dx1 + A^T dy1 = c, A dx1 = b.
     for j in range(n):
         w.r1[j] = 0.0
     w.r1[0] = 1.0
-    qr_kkt(kkt, m, n, K, w.r1, b, kkt.dx1, kkt.dy1)
+    reduced_kkt(kkt, m, n, K, w.r1, b, kkt.dx1, kkt.dy1, cholesky)
     den = kkt.dx1[0]
     for r in range(m):
         den -= b[r] * kkt.dy1[r]
@@ -203,13 +211,13 @@ def newton_step(A, m, b, K, x, y, s, tau, kap, rg, mu, w):
     # Affine predictor: q = lam \ (-lam o lam) = -lam.
     for j in range(n):
         w.q[j] = -w.lam[j]
-    dtau, dkap, amax = _direction(A, m, b, K, x, s, tau, kap, 1.0, -tau * kap, rg, w, den)
+    dtau, dkap, amax = _direction(A, m, b, K, x, s, tau, kap, 1.0, -tau * kap, rg, w, den, cholesky)
     sigma = (1.0 - smaller(1.0, amax)) ** 3
     _apply_W(w.dx, w.Wdxa, K, kkt.vv, kkt.et)
     # Mehrotra corrector.
     _corrector_target(K, sigma, mu, w)
     rk = -tau * kap + sigma * mu - dtau * dkap
-    dtau, dkap, amax = _direction(A, m, b, K, x, s, tau, kap, 1.0 - sigma, rk, rg, w, den)
+    dtau, dkap, amax = _direction(A, m, b, K, x, s, tau, kap, 1.0 - sigma, rk, rg, w, den, cholesky)
     step = smaller(1.0, 0.99 * amax)
     if not (step > 1e-12):
         return tau, kap, False
@@ -222,11 +230,13 @@ def newton_step(A, m, b, K, x, y, s, tau, kap, rg, mu, w):
 
 
 @nb.njit(**KERNEL)
-def ipm_solve(A, m, b, P_min, s_hat, y_hat, K, x, y, s, w, max_iter=MAX_ITER):
+def ipm_solve(A, m, b, P_min, s_hat, y_hat, K, x, y, s, w, cholesky, max_iter=MAX_ITER):
     """Solve one standard-form problem from the precomputed cold start.
 
     On return ``x, y, s`` hold the solution divided by ``tau`` (or, for an
     infeasible problem, the Farkas certificate normalised by ``b^T y``).
+    ``cholesky``: the Cholesky path's first try, ``FALLBACK`` where only the
+    QR can finish (see the module's docstring); otherwise the QR kernel.
 
     Returns
     -------
@@ -247,10 +257,12 @@ def ipm_solve(A, m, b, P_min, s_hat, y_hat, K, x, y, s, w, max_iter=MAX_ITER):
         if it == max_iter:
             break
         it += 1
-        tau, kap, ok = newton_step(A, m, b, K, x, y, s, tau, kap, rg, mu, w)
+        tau, kap, ok = newton_step(A, m, b, K, x, y, s, tau, kap, rg, mu, w, cholesky)
         if not ok:
             status = NUMERICAL
             break
+    if cholesky and status != OPTIMAL and status != INFEASIBLE:
+        return FALLBACK, it
     if status == INFEASIBLE:
         by = 0.0
         for r in range(m):

@@ -23,8 +23,6 @@ LANES = 64
 #: so LLVM's loop vectoriser can prove the accesses independent (a few runtime
 #: checks between arrays) and runs the loop 4 lanes per AVX2 instruction.
 U = np.uint64
-#: Status of a lane handed back to the QR kernel.
-FALLBACK = -2
 
 
 class Lanes(NamedTuple):

@@ -1,4 +1,5 @@
-"""Small dense linear algebra (numba, m <= 6): products, the QR of W^-1 A^T, the KKT solves.
+"""Small dense linear algebra (numba, m <= 6): products, the QR of W^-1 A^T or the Cholesky factor of
+its normal matrix, the KKT solves.
 
 The solves take two small records, :class:`KktFactor` (the scaling, the
 factorisation and the ``dtau`` column) and :class:`RefineWork` (the
@@ -25,8 +26,8 @@ class KktFactor(NamedTuple):
 
     vv: np.ndarray  # (K, 3) square roots of the scaling points, W_k = et_k (2 v v^T - J)
     et: np.ndarray  # (K + 1,) scale factors (index 0: the Fv >= 0 block)
-    Bq: np.ndarray  # (6, n) Householder vectors of the QR of W^-1 A^T
-    R: np.ndarray  # (6, 6) its triangular factor
+    Bq: np.ndarray  # (6, n) Householder vectors of the QR of W^-1 A^T (Cholesky: the rows of W^-1 A^T)
+    R: np.ndarray  # (6, 6) its triangular factor (Cholesky: the lower factor of A W^-2 A^T)
     beta: np.ndarray  # (6,) reflector coefficients
     dx1: np.ndarray  # (n,) primal part of the dtau column
     dy1: np.ndarray  # (6,) dual part of the dtau column
@@ -118,6 +119,76 @@ def form_qr(A, m, n, K, fac):
     return True
 
 
+#: A Cholesky pivot below this fraction of its diagonal entry fails the factorisation (as in the lock-step kernel).
+CHOL_PIVOT_RTOL = 1e-13
+
+
+@nb.njit(**KERNEL)
+def form_cholesky(A, m, n, K, fac):
+    """Cholesky factor ``L`` of the normal matrix ``A W^-2 A^T = B^T B``, ``B = W^{-1} A^T`` (n x m).
+
+    ``fac.Bq`` receives ``B``'s columns (row ``r``: ``W^-1 A_r``), ``fac.R``'s
+    lower triangle ``L`` with ``1 / L_jj`` on its diagonal (the solves multiply).
+    Forming ``B^T B`` squares ``B``'s condition number, which the QR of
+    :func:`form_qr` avoids; this cheaper factorisation is only ever the first
+    try, and False (a pivot below ``CHOL_PIVOT_RTOL`` of its diagonal entry)
+    sends the problem to the QR kernel.
+    """
+    Bq, R, vv, et = fac.Bq, fac.R, fac.vv, fac.et
+    for r in range(m):
+        _apply_Winv(A[r], Bq[r], K, vv, et)
+    for i in range(m):
+        for j in range(i + 1):
+            t = 0.0
+            for c in range(n):
+                t += Bq[i, c] * Bq[j, c]
+            R[i, j] = t
+    for j in range(m):
+        d = R[j, j]
+        for c in range(j):
+            d -= R[j, c] * R[j, c]
+        if not (d > CHOL_PIVOT_RTOL * R[j, j]):
+            return False
+        inv = 1.0 / math.sqrt(d)
+        R[j, j] = inv
+        for i in range(j + 1, m):
+            t = R[i, j]
+            for c in range(j):
+                t -= R[i, c] * R[j, c]
+            R[i, j] = t * inv
+    return True
+
+
+@nb.njit(**KERNEL)
+def cholesky_kkt(fac, m, n, K, f, g2, dx, dy):
+    """Solve ``-W^2 dx + A^T dy = f``, ``A dx = g2`` with the factor of :func:`form_cholesky`.
+
+    With ``u = W dx`` and ``g = W^{-1} f``: ``u = B dy - g`` and ``B^T u = g2``,
+    so ``B^T B dy = g2 + B^T g``.
+    """
+    Bq, R, vv, et, g, u = fac.Bq, fac.R, fac.vv, fac.et, fac.g, fac.u
+    _apply_Winv(f, g, K, vv, et)
+    for r in range(m):  # L z = g2 + B^T g, z kept in dy
+        t = g2[r]
+        for c in range(n):
+            t += Bq[r, c] * g[c]
+        for c in range(r):
+            t -= R[r, c] * dy[c]
+        dy[r] = t * R[r, r]
+    for r in range(m - 1, -1, -1):  # L^T dy = z
+        t = dy[r]
+        for c in range(r + 1, m):
+            t -= R[c, r] * dy[c]
+        dy[r] = t * R[r, r]
+    for c in range(n):
+        u[c] = -g[c]
+    for r in range(m):
+        yr = dy[r]
+        for c in range(n):
+            u[c] += Bq[r, c] * yr
+    _apply_Winv(u, dx, K, vv, et)
+
+
 @nb.njit(**KERNEL)
 def apply_Q(Bq, beta, m, n, u, transpose):
     """``u <- Q^T u`` (``transpose``) or ``u <- Q u`` with the stored reflectors."""
@@ -165,7 +236,16 @@ def qr_kkt(fac, m, n, K, f, g2, dx, dy):
 
 
 @nb.njit(**KERNEL)
-def kkt_solve(fac, m, n, K, b, den, r1, r2, r3, dx, dy):
+def reduced_kkt(fac, m, n, K, f, g2, dx, dy, cholesky):
+    """:func:`cholesky_kkt` (``cholesky``) or :func:`qr_kkt`, with the factorisation ``fac`` holds."""
+    if cholesky:
+        cholesky_kkt(fac, m, n, K, f, g2, dx, dy)
+    else:
+        qr_kkt(fac, m, n, K, f, g2, dx, dy)
+
+
+@nb.njit(**KERNEL)
+def kkt_solve(fac, m, n, K, b, den, r1, r2, r3, dx, dy, cholesky):
     """Solve the reduced KKT system of the embedding.
 
     ``-W^2 dx + A^T dy - c dtau = r1``, ``A dx - b dtau = r2``,
@@ -173,7 +253,7 @@ def kkt_solve(fac, m, n, K, b, den, r1, r2, r3, dx, dy):
     hold the precomputed ``dtau`` column. Returns ``dtau``.
     """
     dx1, dy1 = fac.dx1, fac.dy1
-    qr_kkt(fac, m, n, K, r1, r2, dx, dy)
+    reduced_kkt(fac, m, n, K, r1, r2, dx, dy, cholesky)
     num = r3 - dx[0]
     for r in range(m):
         num += b[r] * dy[r]
@@ -215,7 +295,7 @@ def kkt_refine(A, fac, ref, m, n, K, b, den, kt, r1, r2, r3, dx, dy, dtau, thr, 
         err2 = larger(err2, abs(e2[r]))
     if err <= thr and err2 <= thr2:
         return 0.0, True
-    ct = kkt_solve(fac, m, n, K, b, den, e1, e2, e3, ex, ey)
+    ct = kkt_solve(fac, m, n, K, b, den, e1, e2, e3, ex, ey, m != m)  # False, computed: the QR kernel refines
     for j in range(n):
         dx[j] += ex[j]
     for r in range(m):

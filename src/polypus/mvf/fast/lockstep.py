@@ -29,10 +29,10 @@ import math
 import numba as nb
 import numpy as np
 
-from .constants import INFEASIBLE, JIT, MAX_ITER, OPTIMAL, TOL_FEAS, TOL_GAP, TOL_INFEAS
+from .constants import FALLBACK, INFEASIBLE, JIT, MAX_ITER, OPTIMAL, TOL_FEAS, TOL_GAP, TOL_INFEAS
 from .ipm import ipm_solve, ipm_work
 from .lane_algebra import apply_W, factor_normal, kkt_solve, nt_scaling, scaled_step
-from .lane_state import FALLBACK, LANES, U
+from .lane_state import LANES, U
 from .minmax import larger, running_max, smaller
 
 L = LANES
@@ -448,7 +448,8 @@ def solve_cold(ws, K, steps, todo, out, redone):
             continue
         redone[t] = True
         g = steps.geo[t]
-        st, it = ipm_solve(steps.A[g], steps.m[g], steps.b[t], steps.P[g], steps.shat[g], steps.yhat[g], K, x, y, s, w)
+        st, it = ipm_solve(steps.A[g], steps.m[g], steps.b[t], steps.P[g], steps.shat[g], steps.yhat[g], K, x, y, s, w,
+                           K != K)  # the QR kernel (False, computed: see .lockstep.direction)
         status[t] = st
         iters[t] += it
         for j in range(n):
