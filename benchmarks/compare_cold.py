@@ -1,6 +1,7 @@
-"""Cold 6-cup steps of two source trees, timed in alternation (for a machine whose speed drifts).
+"""Cold 6-cup steps (or a trajectory's) of two source trees, timed in alternation (for a machine whose speed drifts).
 
     python benchmarks/compare_cold.py OLD_SRC NEW_SRC [--rounds 40] [--geoms 100] [--steps 50]
+    python benchmarks/compare_cold.py OLD_SRC NEW_SRC --trajectory [--rounds 40]
 
 ``OLD_SRC`` and ``NEW_SRC`` are ``src`` folders (for instance of ``git worktree add /tmp/old <commit>``).
 One process per tree loads ``bench_solver.py``'s random 6-cup set (100 grasps x 50 steps, the full
@@ -9,6 +10,10 @@ round, for one timing each: the lock-step kernel alone (``run_kernels(..., warm=
 end (``solve_mvf_fast_many(..., warm=False)``), one core. Each round's ratio compares two runs a few
 tens of milliseconds apart, so a slow minute of the machine slows both; the median ratio over the
 rounds is the comparison, the best times are the speeds.
+
+With ``--trajectory`` the two trees solve ``paper-box-mu0.6`` instead (issue 13's trajectory target),
+with its warm starts: the drivers alone (``run_kernels(..., warm=True)``) and ``solve_mvf_fast``, per
+step, each timing the best of 5 calls (one call is half a millisecond).
 """
 
 from __future__ import annotations
@@ -48,9 +53,35 @@ def child(n_geoms: int, steps: int, seed: int) -> None:
         print(f"{1e6 * kernel / N:.4f} {1e6 * total / N:.4f}", flush=True)
 
 
+def trajectory_child() -> None:
+    """:func:`child` for ``paper-box-mu0.6`` with warm starts (``scenario_problem``: older trees have it too)."""
+    from polypus.bench import _batched, scenario_problem
+    from polypus.mvf.fast.api import run_kernels, solve_mvf_fast
+
+    problem = scenario_problem("paper-box-mu0.6")
+    _, batch = _batched([problem])
+    S = len(problem[3])
+    run_kernels(batch, 1, True)
+    solve_mvf_fast(*problem, threads=1)
+    print("ready", flush=True)
+    for _ in sys.stdin:
+        kernel = total = np.inf
+        for _ in range(5):
+            t0 = time.perf_counter()
+            run_kernels(batch, 1, True)
+            kernel = min(kernel, time.perf_counter() - t0)
+            t0 = time.perf_counter()
+            solve_mvf_fast(*problem, threads=1)
+            total = min(total, time.perf_counter() - t0)
+        print(f"{1e6 * kernel / S:.4f} {1e6 * total / S:.4f}", flush=True)
+
+
 def main() -> None:
     if sys.argv[1:2] == ["--child"]:  # python compare_cold.py --child GEOMS STEPS SEED, in the tree under test
         child(*(int(v) for v in sys.argv[2:5]))
+        return
+    if sys.argv[1:2] == ["--trajectory-child"]:
+        trajectory_child()
         return
     from polypus.bench import COLD_GRASPS, COLD_SEED, COLD_STEPS  # the parent's polypus: the set's definition
 
@@ -60,6 +91,7 @@ def main() -> None:
     ap.add_argument("--rounds", type=int, default=40)
     ap.add_argument("--geoms", type=int, default=COLD_GRASPS)
     ap.add_argument("--steps", type=int, default=COLD_STEPS)
+    ap.add_argument("--trajectory", action="store_true", help="paper-box-mu0.6 with warm starts instead")
     args = ap.parse_args()
     for src in (args.old_src, args.new_src):
         if not os.path.isdir(os.path.join(src, "polypus")):
@@ -67,7 +99,8 @@ def main() -> None:
     procs = []
     for src in (args.old_src, args.new_src):
         print(f"loading {src} (compiles its kernels if they are not cached: about a minute)", file=sys.stderr)
-        proc = subprocess.Popen([sys.executable, __file__, "--child", str(args.geoms), str(args.steps), str(COLD_SEED)],
+        role = ["--trajectory-child"] if args.trajectory else ["--child", str(args.geoms), str(args.steps), str(COLD_SEED)]
+        proc = subprocess.Popen([sys.executable, __file__, *role],
                                 stdin=subprocess.PIPE, stdout=subprocess.PIPE,
                                 text=True, env=dict(os.environ, PYTHONPATH=src))
         if proc.stdout.readline().strip() != "ready":
@@ -82,12 +115,17 @@ def main() -> None:
     for proc in procs:
         proc.stdin.close()
         proc.wait()
-    print(f"cold 6-cup steps, {args.geoms * args.steps} problems, 1 core, us per problem, {args.rounds} rounds")
+    if args.trajectory:
+        print(f"paper-box-mu0.6 with warm starts, 1 core, us per step, {args.rounds} rounds")
+        inner, digits = "drivers", 3
+    else:
+        print(f"cold 6-cup steps, {args.geoms * args.steps} problems, 1 core, us per problem, {args.rounds} rounds")
+        inner, digits = "kernel", 2
     for name, t in zip(("old", "new"), times):
-        print(f"  {name}: kernel best {t[:, 0].min():.2f} median {np.median(t[:, 0]):.2f} | "
-              f"end to end best {t[:, 1].min():.2f} median {np.median(t[:, 1]):.2f}")
+        print(f"  {name}: {inner} best {t[:, 0].min():.{digits}f} median {np.median(t[:, 0]):.{digits}f} | "
+              f"end to end best {t[:, 1].min():.{digits}f} median {np.median(t[:, 1]):.{digits}f}")
     ratio = times[1] / times[0]
-    print(f"  new / old, median over rounds: kernel {np.median(ratio[:, 0]):.3f}x, "
+    print(f"  new / old, median over rounds: {inner} {np.median(ratio[:, 0]):.3f}x, "
           f"end to end {np.median(ratio[:, 1]):.3f}x")
 
 
