@@ -15,13 +15,16 @@ install()
 # convergence of a prototype on ~2 % of steps. error_model='numpy' turns a
 # division by zero into inf/nan instead of an exception.
 JIT = dict(cache=True, error_model="numpy", nogil=True, fastmath={"contract"})
-#: The kernels that allocate nothing (every one but the drivers and the workspace
-#: allocators) also compile without the runtime's reference counting. Numba
-#: otherwise increments and decrements, atomically, the count of every array a
-#: function receives, each NamedTuple workspace member included, on every call:
-#: at a dozen calls per interior-point iteration this was a fifth of the solver's
-#: time. An allocation in such a kernel is a compile error, never a leak; the
-#: arrays live in the caller, which holds its references throughout.
+#: The kernels that allocate nothing (every one but the drivers, the workspace
+#: allocators and the lock-step kernel's outer loops) also compile without the
+#: runtime's reference counting. Numba otherwise increments and decrements,
+#: atomically, the count of every array a function receives, each NamedTuple
+#: workspace member included, on every call: at a dozen calls per interior-point
+#: iteration this was a fifth of the QR kernel's time, and in the lock-step
+#: kernel (whose calls pass four workspaces of ten arrays or more) a seventh, the
+#: two locked instructions the hottest of the whole solve in ``perf``. An
+#: allocation in such a kernel is a compile error, never a leak; the arrays live
+#: in the caller, which holds its references throughout.
 KERNEL = dict(JIT, _nrt=False)
 
 #: Status codes returned by the kernels, and their names in ``MVFSolution.status``

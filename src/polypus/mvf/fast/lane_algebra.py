@@ -27,7 +27,7 @@ import math
 import numba as nb
 import numpy as np
 
-from .constants import JIT
+from .constants import KERNEL
 from .lane_state import LANES, U
 from .minmax import larger, running_max
 
@@ -42,7 +42,7 @@ CHOL_RTOL = 1e-13
 # ----------------------------------------------------------------------------
 
 
-@nb.njit(**JIT)
+@nb.njit(**KERNEL)
 def scaled_step(sc, du, dw, K, out):
     """``out[l]``: largest ``a`` with ``lam + a du`` and ``lam + a dw`` both in the cones, every lane.
 
@@ -85,7 +85,7 @@ def scaled_step(sc, du, dw, K, out):
         out[l] = 1.0 / out[l] if out[l] > 0.0 else np.inf
 
 
-@nb.njit(**JIT)
+@nb.njit(**KERNEL)
 def nt_scaling(x, s, K, sc):
     """Nesterov-Todd scaling of every lane (see the single-problem kernel); ``sc.ok`` false on failure."""
     L = LANES
@@ -141,7 +141,7 @@ def nt_scaling(x, s, K, sc):
             lc[U(k * L + l)] = 1.0 / (l0 * f + 1.0)
 
 
-@nb.njit(**JIT)
+@nb.njit(**KERNEL)
 def apply_W(u, out, K, sc, inverse):
     """``out = W u`` (or ``W^-1 u``) in every lane."""
     L = LANES
@@ -166,7 +166,7 @@ def apply_W(u, out, K, sc, inverse):
 # ----------------------------------------------------------------------------
 
 
-@nb.njit(**JIT)
+@nb.njit(**KERNEL)
 def factor_normal(lanes, K, sc):
     """Form ``B`` and ``M = B B^T`` cone by cone, then factor ``M`` (6 x 6) in every lane."""
     A, pad = lanes.A, lanes.pad
@@ -211,7 +211,7 @@ def factor_normal(lanes, K, sc):
     _cholesky(sc)
 
 
-@nb.njit(**JIT)
+@nb.njit(**KERNEL)
 def _accumulate_cones(lanes, K, sc):
     A, pad = lanes.A, lanes.pad
     B, Lf, v, ei = sc.B, sc.L, sc.v, sc.ei
@@ -268,7 +268,7 @@ def _accumulate_cones(lanes, K, sc):
             Lf[U((5 * 6 + 5) * L + l)] += p5 * p5 + q5 * q5 + w5 * w5
 
 
-@nb.njit(**JIT)
+@nb.njit(**KERNEL)
 def _cholesky(sc):
     B, Lf, v, e, ok = sc.B, sc.L, sc.v, sc.e, sc.ok
     L = LANES
@@ -357,7 +357,7 @@ def _cholesky(sc):
         Lf[U((5 * 6 + 5) * L + l)] = a55
 
 
-@nb.njit(**JIT)
+@nb.njit(**KERNEL)
 def normal_solve(lanes, K, sc, r1, r2, d, g):
     """``-W^2 dx + A^T dy = r1``, ``A dx = r2`` in every lane; ``g`` receives ``W^-1 r1``.
 
@@ -387,7 +387,7 @@ def normal_solve(lanes, K, sc, r1, r2, d, g):
     _back_substitute(sc, K, dy, g, d.dx)
 
 
-@nb.njit(**JIT)
+@nb.njit(**KERNEL)
 def column_solve(lanes, K, sc, col, gc):
     """The ``dtau`` column ``col``: :func:`normal_solve` of ``r1 = c = e_0``, ``r2 = b``.
 
@@ -405,7 +405,7 @@ def column_solve(lanes, K, sc, col, gc):
     _back_substitute(sc, K, cy, gc, col.dx)
 
 
-@nb.njit(**JIT)
+@nb.njit(**KERNEL)
 def _back_substitute(sc, K, y, g, dx):
     """``dx = W^-1 (B y - g)`` in every lane."""
     B, v, ei = sc.B, sc.v, sc.ei
@@ -432,7 +432,7 @@ def _back_substitute(sc, K, y, g, dx):
             dx[U((i + 2) * L + l)] = f * (2.0 * v2 * vu + u2)
 
 
-@nb.njit(**JIT)
+@nb.njit(**KERNEL)
 def _triangular_solves(Lf, dy):
     """``dy = M^-1 dy`` from the factor (``1 / L_ii`` on its diagonal), every lane."""
     L = LANES
@@ -463,7 +463,7 @@ def _triangular_solves(Lf, dy):
         dy[U(5 * L + l)] = y5
 
 
-@nb.njit(**JIT)
+@nb.njit(**KERNEL)
 def kkt_solve(lanes, K, sc, col, den, r1, r2, r3, d, g, kt, gc, with_column):
     """The reduced KKT system of the embedding (the ``dtau`` column ``col`` eliminated).
 

@@ -29,7 +29,7 @@ import math
 import numba as nb
 import numpy as np
 
-from .constants import FALLBACK, INFEASIBLE, JIT, MAX_ITER, OPTIMAL, TOL_FEAS, TOL_GAP, TOL_INFEAS
+from .constants import FALLBACK, INFEASIBLE, JIT, KERNEL, MAX_ITER, OPTIMAL, TOL_FEAS, TOL_GAP, TOL_INFEAS
 from .ipm import ipm_solve, ipm_work
 from .lane_algebra import apply_W, factor_normal, kkt_solve, nt_scaling, scaled_step
 from .lane_state import LANES, U
@@ -40,7 +40,7 @@ L = LANES
 START_MARGIN = 0.01
 
 
-@nb.njit(**JIT)
+@nb.njit(**KERNEL)
 def residuals(lanes, K, res, lo, hi):
     """Residuals of the embedding in lanes ``lo:hi``, and their status codes (:func:`status_codes`)."""
     A, b, x, y, s, tau, kap = lanes.A, lanes.b, lanes.x, lanes.y, lanes.s, lanes.tau, lanes.kap
@@ -86,7 +86,7 @@ def residuals(lanes, K, res, lo, hi):
     status_codes(lanes, res, lo, hi)
 
 
-@nb.njit(**JIT)
+@nb.njit(**KERNEL)
 def status_codes(lanes, res, lo, hi):
     """``res.code``: the termination test of each lane in ``lo:hi`` (that of the single-problem kernel); -1 to go on.
 
@@ -111,7 +111,7 @@ def status_codes(lanes, res, lo, hi):
         code[U(l)] = OPTIMAL if opt else c
 
 
-@nb.njit(**JIT)
+@nb.njit(**KERNEL)
 def shift_lane(v, l, K, margin):
     """ECOS-style: add ``(margin + alpha) e`` to lane ``l`` of ``v`` unless it is ``margin``-interior already.
 
@@ -128,7 +128,7 @@ def shift_lane(v, l, K, margin):
     return margin + alpha
 
 
-@nb.njit(**JIT)
+@nb.njit(**KERNEL)
 def add_e(v, l, K, a):
     """``v += a e`` in lane ``l`` (``e``: 1 on ``Fv`` and on each cone's first entry)."""
     v[U(0 * L + l)] += a
@@ -136,7 +136,7 @@ def add_e(v, l, K, a):
         v[U((1 + 3 * k) * L + l)] += a
 
 
-@nb.njit(**JIT)
+@nb.njit(**KERNEL)
 def e_dot(v, l, K):
     """``e^T v`` in lane ``l``."""
     ev = v[U(0 * L + l)]
@@ -164,7 +164,7 @@ def start_points(steps, K):
     return s0, Ae
 
 
-@nb.njit(**JIT)
+@nb.njit(**KERNEL)
 def load_lane(lanes, l, t, K, steps, start, res):
     """Put step ``t`` of ``steps`` (:class:`.records.Steps`) in lane ``l`` at the cold start, with its residuals.
 
@@ -234,7 +234,7 @@ def load_lane(lanes, l, t, K, steps, start, res):
     res.code[U(l)] = -1
 
 
-@nb.njit(**JIT)
+@nb.njit(**KERNEL)
 def store_lane(lanes, l, code, out):
     """Write lane ``l``'s result (de-homogenised, or the normalised certificate) and free it."""
     X, Y, status, iters = out.X, out.Y, out.status, out.iters
@@ -259,7 +259,7 @@ def store_lane(lanes, l, code, out):
     lanes.problem[l] = -1
 
 
-@nb.njit(**JIT)
+@nb.njit(**KERNEL)
 def direction(lanes, K, sc, res, wk, col, d, dual_row):
     """Predictor or corrector direction ``d``, unrefined.
 
@@ -332,7 +332,7 @@ def direction(lanes, K, sc, res, wk, col, d, dual_row):
         wk.step[l] = a + 0.0  # a >= 0: exact, and an unconditional store (see .minmax.running_max)
 
 
-@nb.njit(**JIT)
+@nb.njit(**KERNEL)
 def iterate(lanes, K, sc, res, dirs, wk):
     """One Mehrotra predictor-corrector iteration of every lane (idle lanes do not move)."""
     n = 1 + 3 * K
