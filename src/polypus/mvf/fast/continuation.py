@@ -107,16 +107,17 @@ def continuation_operator(A, m, K, cls, fvact, x, y, rows, ww):
         ww.ax[r] = t
 
 
-@nb.njit(inline="always", **KERNEL)
+@nb.njit(**KERNEL)
 def continue_step(A, m, b, K, f, xp, y, G, ax, xt):
     """Forces ``xt`` for the new wrench ``b`` with the previous active set, dual and factorisation.
 
     ``xp`` holds the previous step's certified forces and ``f`` the rescaling
     to this step's normalisation; ``y`` the previous (certified) dual; ``G``
     the map of :func:`continuation_operator` and ``ax = A xp``. Returns True
-    when ``xt`` is certified (``ax`` is then its ``A x``). Inlined into the
-    driver, with the arrays it needs rather than the whole workspace (a call
-    passes every member of a NamedTuple).
+    when ``xt`` is certified (``ax`` is then its ``A x``). Takes the arrays
+    it needs rather than the whole workspace (a call passes every member of a
+    NamedTuple); called rather than inlined into the driver, where its array
+    accesses would be reference counted.
     """
     n = 1 + 3 * K
     for j in range(n):

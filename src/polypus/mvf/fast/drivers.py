@@ -20,7 +20,7 @@ from __future__ import annotations
 import numba as nb
 import numpy as np
 
-from .constants import FALLBACK, JIT, OPTIMAL, OPTIMAL_INACC
+from .constants import FALLBACK, JIT, KERNEL, OPTIMAL, OPTIMAL_INACC
 from .continuation import continuation_operator, continue_step, refine_step
 from .ipm import ipm_solve, ipm_work
 from .warm import CLASSIFY_RTOL, CLASSIFY_RTOL_LOOSE, classify, warm_step, warm_work
@@ -29,7 +29,7 @@ from .warm import CLASSIFY_RTOL, CLASSIFY_RTOL_LOOSE, classify, warm_step, warm_
 IPM, WARM, QR_REDONE, CONTINUED = 0, 1, 2, 3
 
 
-@nb.njit(**JIT)
+@nb.njit(**KERNEL)
 def _store(t, n, x, y, X, Y):
     for j in range(n):
         X[t, j] = x[j]
@@ -37,17 +37,21 @@ def _store(t, n, x, y, X, Y):
         Y[t, r] = y[r]
 
 
-@nb.njit(inline="always", **JIT)
-def _accept(t, n, x, y, xp, yp, way, out):
-    """Step ``t`` solved by ``way`` (certified): its answer stored, and kept as the next step's start."""
+@nb.njit(**KERNEL)
+def _accept(t, n, x, y, xp, yp, way, X, Y, status, iters, path):
+    """Step ``t`` solved by ``way`` (certified): its answer stored, and kept as the next step's start.
+
+    Called, not inlined, and without reference counting: inlined into the driver, its accesses
+    to the result arrays were counted atomically at every step (perf: a tenth of the trajectory's time).
+    """
     for j in range(n):
         xp[j] = x[j]
     for r in range(6):
         yp[r] = y[r]
-    out.status[t] = OPTIMAL
-    out.iters[t] = 0
-    out.path[t] = way
-    _store(t, n, x, y, out.X, out.Y)
+    status[t] = OPTIMAL
+    iters[t] = 0
+    path[t] = way
+    _store(t, n, x, y, X, Y)
 
 
 @nb.njit(**JIT)
@@ -106,7 +110,7 @@ def solve_chunk(steps, K, warm, start, stop, out):
                     x[j] = xp[j]
                 hit = rows > 0 and refine_step(A, m, b[t], K, cls, fvact, x, y, rows, ww)
             if hit:  # y is the previous step's: only the forces change
-                _accept(t, n, xt, y, xp, yp, CONTINUED, out)
+                _accept(t, n, xt, y, xp, yp, CONTINUED, X, Y, status, iters, path)
                 prev_bn = bnorm[t]
                 continue
             for r in range(6):
@@ -128,7 +132,7 @@ def solve_chunk(steps, K, warm, start, stop, out):
             if hit:
                 if rows > 0:
                     continuation_operator(A, m, K, cls, fvact, x, y, rows, ww)
-                _accept(t, n, x, y, xp, yp, WARM, out)
+                _accept(t, n, x, y, xp, yp, WARM, X, Y, status, iters, path)
                 prev_bn = bnorm[t]
                 continue
         # The Cholesky path first, the QR kernel where it cannot finish (see .ipm).
