@@ -54,8 +54,8 @@ def prepare_batch(geoms: list[ReducedGeometry], wrenches: list[np.ndarray]) -> _
         counts = np.array([len(w) for w in wrenches], dtype=np.int64)
         geo = np.repeat(np.arange(len(geoms), dtype=np.int64), counts)
         if len(set(counts.tolist())) == 1:  # equal step counts (a search): one stacked product
-            W = np.stack(wrenches)
-            coords = (W @ np.stack([g.U for g in geoms])).reshape(-1, 6)
+            W = _stack(wrenches)
+            coords = (W @ _stack([g.U for g in geoms])).reshape(-1, 6)
             W = W.reshape(-1, 6)
         else:
             W = np.concatenate(wrenches)
@@ -75,10 +75,14 @@ def _writeable(a: np.ndarray) -> np.ndarray:
 
 
 def _stack(arrays: list[np.ndarray]) -> np.ndarray:
-    """The arrays stacked, C-contiguous (one grasp's contiguous array: a view, no copy)."""
+    """The arrays (of one shape) stacked, C-contiguous (one grasp's contiguous array: a view, no copy).
+
+    ``np.array`` of the list, not ``np.stack``: the same array, in less than half the time for a
+    search's hundred grasps (``np.stack`` reshapes each array in Python first).
+    """
     if len(arrays) == 1:
         return np.ascontiguousarray(arrays[0])[None]
-    return np.ascontiguousarray(np.stack(arrays))
+    return np.array(arrays, dtype=float)
 
 
 def _chunk_bounds(geo: np.ndarray, threads: int, min_chunk: int = 256) -> np.ndarray:
