@@ -109,13 +109,20 @@ def lane_workspace(K: int) -> tuple:
     n = 1 + 3 * K
     L = LANES
     f = lambda *shape: np.zeros(math.prod(shape))  # noqa: E731  (math.prod: np.prod costs 4 us a call)
-    o = lambda *shape: np.ones(math.prod(shape))  # noqa: E731
+    o = lambda *shape: _ones(math.prod(shape))  # noqa: E731
     lanes = Lanes(f(n, 6, L), f(6, L), o(6, L), o(n, L), o(n, L), f(6, L),
-                  np.ones(L), np.ones(L), np.full(L, -1, dtype=np.int64), np.zeros(L, dtype=np.int64))
+                  o(L), o(L), np.full(L, -1, dtype=np.int64), np.zeros(L, dtype=np.int64))
     sc = Scaling(o(max(K, 1), 3, L), o(K + 1, L), o(K + 1, L), o(n, L), o(n, L), o(K + 1, L), o(max(K, 1), L),
                  f(n, 6, L), f(6, 6, L), np.ones(L, dtype=np.bool_))
     res = Residuals(f(6, L), f(n, L), f(L), f(L), f(L), f(L), f(L), f(L), f(L), np.full(L, -1, dtype=np.int64))
     dirs = tuple(Direction(f(n, L), f(6, L), f(L)) for _ in range(2))  # the dtau column, the step
-    wk = Work(f(n, L), f(6, L), f(L), f(n, L), f(n, L), f(n, L), f(n, L), f(n, L), f(n, L), f(L), f(L), np.ones(L), f(L),
-              np.ones(L), f(L), f(L))
+    wk = Work(f(n, L), f(6, L), f(L), f(n, L), f(n, L), f(n, L), f(n, L), f(n, L), f(n, L), f(L), f(L), o(L), f(L),
+              o(L), f(L), f(L))
     return lanes, sc, res, dirs, wk
+
+
+def _ones(size: int) -> np.ndarray:
+    """``np.ones(size)`` in a third of its time (``np.ones`` fills through ``np.copyto``, 2.8 us a call)."""
+    a = np.empty(size)
+    a.fill(1.0)
+    return a
