@@ -95,13 +95,43 @@ def _cvxpy_rebuild(p, n, mu, wrench):
         solve_mvf_reference(p, n, mu, w[None])
 
 
-def _best_time(fn, repeat: int) -> float:
-    """Best wall time of ``repeat`` calls [s] (the least disturbed run)."""
+def _best_time(fn, repeat: int, at_least_s: float = 0.0, most: int = 500) -> float:
+    """Best wall time of ``repeat`` calls [s] (the least disturbed run), and of more while they have taken
+    less than ``at_least_s`` in all (at most ``most`` calls).
+
+    A half-millisecond trajectory timed seven times is timed over 4 ms of the machine's time, and one slow
+    spell decides it; ``at_least_s`` gives a short call as many tries as a long one gets in that time.
+    """
     best = np.inf
-    for _ in range(repeat):
+    calls, spent = 0, 0.0
+    while calls < repeat or (spent < at_least_s and calls < most):
         t0 = time.perf_counter()
         fn()
-        best = min(best, time.perf_counter() - t0)
+        t = time.perf_counter() - t0
+        best, calls, spent = min(best, t), calls + 1, spent + t
+    return best
+
+
+#: Least time over which a solve of a few milliseconds or less is timed (:func:`_best_time`).
+SHORT_CALLS_S = 0.25
+
+
+def _best_times_interleaved(fns: dict, repeat: int) -> dict:
+    """Best wall time of each function [s], over ``repeat`` rounds that call every one of them in turn.
+
+    The machine's speed drifts by up to 1.5x within minutes: timed one after the
+    other, a kernel and the same kernel with its Python around it could fall in
+    different spells, and their difference was anything from 0.2 to 1.4 us a
+    problem. Called in turn, each round's calls share the spell they run in.
+    """
+    for fn in fns.values():
+        fn()  # compile or load, and warm up
+    best = dict.fromkeys(fns, np.inf)
+    for _ in range(repeat):
+        for label, fn in fns.items():
+            t0 = time.perf_counter()
+            fn()
+            best[label] = min(best[label], time.perf_counter() - t0)
     return best
 
 
@@ -150,9 +180,9 @@ def time_problem(name, groups, sub_rebuild, sub_param, repeat):
         return out
 
     fast(1)  # warm-up (compilation, caches)
-    us["fast_1core"] = 1e6 * _best_time(lambda: fast(1), repeat) / steps
+    us["fast_1core"] = 1e6 * _best_time(lambda: fast(1), repeat, SHORT_CALLS_S) / steps
     fast(default_threads())
-    us["fast_all_cores"] = 1e6 * _best_time(lambda: fast(default_threads()), repeat) / steps
+    us["fast_all_cores"] = 1e6 * _best_time(lambda: fast(default_threads()), repeat, SHORT_CALLS_S) / steps
     # The interior-point method alone (warm start off), for comparison.
     solve_mvf_fast(*groups[0], threads=1, warm=False)
     t = _best_time(lambda: [solve_mvf_fast(*g, threads=1, warm=False) for g in groups], max(1, repeat // 2))
@@ -204,13 +234,13 @@ def time_cold_batched(groups, sub_param, repeat) -> dict:
     clar = [solve_mvf_clarabel(*g) for g in groups]
     us["clarabel_direct"] = 1e6 * (time.perf_counter() - t0) / steps
     geoms, batch = _batched(groups)
-    for label, lockstep in (("qr_kernel", False), ("lockstep_kernel", True)):
-        run_kernels(batch, 1, False, lockstep)
-        us[label] = 1e6 * _best_time(lambda ls=lockstep: run_kernels(batch, 1, False, ls), repeat) / steps
     p, n, mu = (np.stack([g[i] for g in groups]) for i in range(3))
     w = np.stack([g[3] for g in groups])
-    us["lockstep_end_to_end"] = 1e6 * _best_time(lambda: solve_mvf_fast_many(p, n, mu, w, threads=1, warm=False),
-                                                 repeat) / steps
+    timed = {"qr_kernel": lambda: run_kernels(batch, 1, False, False),
+             "lockstep_kernel": lambda: run_kernels(batch, 1, False, True),
+             "lockstep_end_to_end": lambda: solve_mvf_fast_many(p, n, mu, w, threads=1, warm=False)}
+    for label, t in _best_times_interleaved(timed, repeat).items():
+        us[label] = 1e6 * t / steps
     sols = solve_mvf_fast_many(p, n, mu, w, threads=1, warm=False)
     diff, mism = 0.0, 0
     for s, c in zip(sols, clar):
@@ -227,7 +257,7 @@ def time_trajectory_kernel(problem, repeat) -> dict:
     """Per-step time of the trajectory drivers alone (no Python setup), and how the steps were solved."""
     _, batch = _batched([problem])
     run_kernels(batch, 1, True)
-    t = _best_time(lambda: run_kernels(batch, 1, True), repeat)
+    t = _best_time(lambda: run_kernels(batch, 1, True), repeat, SHORT_CALLS_S)
     _, _, _, _, path = run_kernels(batch, 1, True)
     steps = len(problem[3])
     return {"steps": int(steps), "kernel_us_per_step": 1e6 * t / steps,
@@ -341,7 +371,7 @@ def run_benchmark(quick: bool = False, full: bool = False) -> dict:
     traj = {}
     for label, threads in (("1core", 1), ("all_cores", default_threads())):
         solve_mvf_fast(*box, threads=threads)
-        traj[label] = 1e3 * _best_time(lambda t=threads: solve_mvf_fast(*box, threads=t), repeat)
+        traj[label] = 1e3 * _best_time(lambda t=threads: solve_mvf_fast(*box, threads=t), repeat, SHORT_CALLS_S)
     return {
         "threads": default_threads(),
         "problems": problems,
