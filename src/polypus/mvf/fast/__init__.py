@@ -13,10 +13,14 @@ module exploits that:
 * every step is solved by a primal-dual interior-point method on the
   homogeneous self-dual embedding (Mehrotra predictor-corrector, Nesterov-
   Todd scaling), compiled with numba. The Newton systems are solved through
-  a Householder QR of ``W^{-1} A^T`` (n x rank(A), rank <= 6) rather than the
-  normal equations, with iterative refinement on the full reduced KKT system;
-* the steps are split into contiguous chunks solved in parallel (numba
-  ``prange``), one workspace per chunk, no allocation per step;
+  the Cholesky factor of the normal matrix ``A W^{-2} A^T`` (6 x 6), unrefined
+  -- for a step of a trajectory in the single-problem kernel (:mod:`.ipm`),
+  for unordered steps in the lock-step kernel (:mod:`.lockstep`), many
+  problems at once -- and a problem that path cannot finish is solved again
+  through a Householder QR of ``W^{-1} A^T`` (n x rank(A), rank <= 6), with
+  iterative refinement on the full reduced KKT system;
+* the steps are split into contiguous chunks solved in parallel (threads of
+  :mod:`.pool`, the kernels release the GIL), one workspace per chunk, no allocation per step;
 * infeasibility is detected by a wrench outside the range of a
   rank-deficient ``A`` and, as a safety net, by the embedding (a Farkas
   certificate ``b^T y > 0``, ``-A^T y`` in the cone). For this program the
