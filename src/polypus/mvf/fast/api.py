@@ -38,11 +38,13 @@ class _Batch:
     K: int
 
 
-def prepare_batch(geoms: list[ReducedGeometry], wrenches: list[np.ndarray]) -> _Batch:
+def prepare_batch(geoms: list[ReducedGeometry], wrenches: list[np.ndarray], stacked: np.ndarray | None = None
+                  ) -> _Batch:
     """Project every wrench on its grasp's row space and normalise it (all grasps at once).
 
     Grasp g's steps ``w`` have coordinates ``w @ U_g`` in its orthonormal basis; the first ``m_g`` of
     them are the reduced wrench ``b``, the rest (nonzero only for a rank-deficient grasp) must vanish.
+    ``stacked``: the wrenches as one (B, S, 6) array already, if the caller has it (not stacked again).
     """
     K = geoms[0].K
     m = np.array([g.m for g in geoms], dtype=np.int64)
@@ -54,7 +56,7 @@ def prepare_batch(geoms: list[ReducedGeometry], wrenches: list[np.ndarray]) -> _
         counts = np.array([len(w) for w in wrenches], dtype=np.int64)
         geo = np.repeat(np.arange(len(geoms), dtype=np.int64), counts)
         if len(set(counts.tolist())) == 1:  # equal step counts (a search): one stacked product
-            W = _stack(wrenches)
+            W = _stack(wrenches) if stacked is None else stacked
             coords = (W @ _stack([g.U for g in geoms])).reshape(-1, 6)
             W = W.reshape(-1, 6)
         else:
@@ -239,9 +241,14 @@ def solve_mvf_fast_many(
     B = len(p_G)
     mus = np.asarray(mu, dtype=float)
     mus = np.full(B, float(mus)) if mus.ndim == 0 else np.broadcast_to(mus, (B,))
-    wrenches = [np.atleast_2d(np.asarray(w, dtype=float)) for w in wrench]
+    stacked = None
+    if isinstance(wrench, np.ndarray) and wrench.ndim == 3:  # one array: its rows, not a copy of each
+        stacked = np.ascontiguousarray(wrench, dtype=float)
+        wrenches = list(stacked)
+    else:
+        wrenches = [np.atleast_2d(np.asarray(w, dtype=float)) for w in wrench]
     geoms = reduce_geometry_many(p_G, n_G, mus)
-    batch = prepare_batch(geoms, wrenches)
+    batch = prepare_batch(geoms, wrenches, stacked)
     X, _, status, _, _ = run_kernels(batch, threads or default_threads(), warm)
     return _to_solutions(batch, X, status, wrenches)
 
