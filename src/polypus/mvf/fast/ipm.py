@@ -9,7 +9,7 @@ hands it the problems it cannot finish, and so does its own first try below.
 
 With ``cholesky`` the same iterations solve the Newton systems through the
 Cholesky factor of the normal matrix ``A W^-2 A^T`` instead, unrefined, as
-the lock-step kernel does: half the work of an iteration. The trajectory
+the lock-step kernel does: about 0.7x the time of an iteration. The trajectory
 drivers try it first; a problem it cannot finish -- a collapsed pivot, a
 vanishing step, the iteration limit, only a reduced accuracy -- ends with
 ``FALLBACK`` and is solved again from the start with the QR. Every answer is
