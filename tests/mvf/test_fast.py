@@ -158,22 +158,9 @@ def test_infeasible_collinear_torque():
         assert (f.status == "infeasible").all()
 
 
-def test_kernel_farkas_certificate():
-    """The embedding itself detects infeasibility (no presolve involved)."""
-    # Fn_1 = -1 / mu: a cup cannot pull by its normal force.
-    status, _, y = solve_standard_form(np.array([[0.0, 1.0, 0.0, 0.0]]), np.array([-1.0]), 1)
-    assert status == "infeasible" and y @ [-1.0] == pytest.approx(1.0)
-    # Friction beyond the cone with the normal force pinned.
-    A = np.array([[0.0, 1.0, 0.0, 0.0], [0.0, 0.0, 1.0, 0.0]])
-    status, _, _ = solve_standard_form(A, np.array([1.0, 2.0]), 1)
-    assert status == "infeasible"
-    status, z, _ = solve_standard_form(A, np.array([2.0, 1.0]), 1)
-    assert status == "optimal" and z[0] == pytest.approx(0.0, abs=1e-8)
-
-
-@pytest.mark.parametrize("kernel", ["qr", "cholesky"])
-def test_single_problem_kernels_farkas_certificate(kernel):
-    """The QR kernel and the Cholesky path detect infeasibility themselves, and agree on a feasible twin."""
+@pytest.mark.parametrize("kernel", ["qr", "cholesky", "lockstep"])
+def test_kernels_farkas_certificate(kernel):
+    """Each kernel's own embedding detects infeasibility (no presolve, no fallback), and solves a feasible twin."""
     status, _, y = solve_standard_form(np.array([[0.0, 1.0, 0.0, 0.0]]), np.array([-1.0]), 1, kernel=kernel)
     assert status == "infeasible" and y @ [-1.0] == pytest.approx(1.0)
     A = np.array([[0.0, 1.0, 0.0, 0.0], [0.0, 0.0, 1.0, 0.0]])
@@ -452,17 +439,6 @@ def test_cold_lockstep_infeasible_and_mixed():
     np.testing.assert_array_equal(cold.feasible, ref.feasible)
     ok = ref.feasible
     assert np.max(np.abs(cold.mvf_N[ok] - ref.mvf_N[ok]) / np.maximum(1.0, ref.mvf_N[ok])) <= AGREE_RTOL
-
-
-def test_lockstep_farkas_certificate():
-    """The lock-step kernel's own embedding detects infeasibility (no presolve, no QR)."""
-    status, _, y = solve_standard_form(np.array([[0.0, 1.0, 0.0, 0.0]]), np.array([-1.0]), 1, kernel="lockstep")
-    assert status == "infeasible" and y @ [-1.0] == pytest.approx(1.0)
-    A = np.array([[0.0, 1.0, 0.0, 0.0], [0.0, 0.0, 1.0, 0.0]])
-    status, _, _ = solve_standard_form(A, np.array([1.0, 2.0]), 1, kernel="lockstep")
-    assert status == "infeasible"
-    status, z, _ = solve_standard_form(A, np.array([2.0, 1.0]), 1, kernel="lockstep")
-    assert status == "optimal" and z[0] == pytest.approx(0.0, abs=1e-8)
 
 
 # ----------------------------------------------------------------------------

@@ -56,6 +56,9 @@ MAX_ITER = 60
 #: until the KKT residual is below this fraction of the right-hand side.
 MAX_REFINE = 2
 REFINE_RTOL = 1e-11
+#: A Cholesky pivot below this fraction of its diagonal entry fails the factorisation: the lock-step
+#: kernel's lane, or the single-problem kernel's Cholesky path (the QR kernel then redoes the problem).
+CHOL_RTOL = 1e-13
 #: Relative singular-value threshold under which a row of A is redundant.
 RANK_RTOL = 1e-10
 #: Relative residual of the wrench outside range(A) that makes a step infeasible.

@@ -147,20 +147,21 @@ def _direction(A, m, b, K, x, s, tau, kap, eta, rk, rg, w, den, cholesky):
         r2[r] = -eta * w.rp[r]
     r3 = -eta * rg - rk / tau
     dtau = kkt_solve(kkt, m, n, K, b, den, r1, r2, r3, dx, dy, cholesky)
-    # Iterative refinement on the whole reduced KKT system, not only on the
-    # normal equations: near the optimum W^{-2} spans many orders of magnitude
-    # and one refinement of M alone left 1e-6 primal residuals.
-    rmax = abs(r3)
-    for j in range(n):
-        rmax = larger(rmax, abs(r1[j]))
-    for r in range(m):
-        rmax = larger(rmax, abs(r2[r]))
-    for _ in range(0 if cholesky else MAX_REFINE):
-        ct, done = kkt_refine(A, kkt, w.ref, m, n, K, b, den, kap / tau, r1, r2, r3, dx, dy, dtau,
-                              REFINE_RTOL * rmax, smaller(REFINE_RTOL * rmax, 1e-2 * TOL_FEAS * tau))
-        dtau += ct
-        if done:
-            break
+    if not cholesky:
+        # Iterative refinement on the whole reduced KKT system, not only on the
+        # normal equations: near the optimum W^{-2} spans many orders of magnitude
+        # and one refinement of M alone left 1e-6 primal residuals.
+        rmax = abs(r3)
+        for j in range(n):
+            rmax = larger(rmax, abs(r1[j]))
+        for r in range(m):
+            rmax = larger(rmax, abs(r2[r]))
+        for _ in range(MAX_REFINE):
+            ct, done = kkt_refine(A, kkt, w.ref, m, n, K, b, den, kap / tau, r1, r2, r3, dx, dy, dtau,
+                                  REFINE_RTOL * rmax, smaller(REFINE_RTOL * rmax, 1e-2 * TOL_FEAS * tau))
+            dtau += ct
+            if done:
+                break
     _rmatvec(A, dy, ds, m, n)
     for j in range(n):
         ds[j] = -eta * w.rd[j] - ds[j]

@@ -27,14 +27,11 @@ import math
 import numba as nb
 import numpy as np
 
-from .constants import KERNEL
+from .constants import CHOL_RTOL, KERNEL
 from .lane_state import LANES, U
 from .minmax import larger, running_max
 
 L = LANES
-
-#: A Cholesky pivot below this fraction of its diagonal entry fails the lane.
-CHOL_RTOL = 1e-13
 
 
 # ----------------------------------------------------------------------------

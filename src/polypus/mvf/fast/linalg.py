@@ -17,7 +17,7 @@ import numba as nb
 import numpy as np
 
 from .cones import _apply_W, _apply_Winv
-from .constants import JIT, KERNEL
+from .constants import CHOL_RTOL, JIT, KERNEL
 from .minmax import larger
 
 
@@ -119,10 +119,6 @@ def form_qr(A, m, n, K, fac):
     return True
 
 
-#: A Cholesky pivot below this fraction of its diagonal entry fails the factorisation (as in the lock-step kernel).
-CHOL_PIVOT_RTOL = 1e-13
-
-
 @nb.njit(**KERNEL)
 def form_cholesky(A, m, n, K, fac):
     """Cholesky factor ``L`` of the normal matrix ``A W^-2 A^T = B^T B``, ``B = W^{-1} A^T`` (n x m).
@@ -131,7 +127,7 @@ def form_cholesky(A, m, n, K, fac):
     lower triangle ``L`` with ``1 / L_jj`` on its diagonal (the solves multiply).
     Forming ``B^T B`` squares ``B``'s condition number, which the QR of
     :func:`form_qr` avoids; this cheaper factorisation is only ever the first
-    try, and False (a pivot below ``CHOL_PIVOT_RTOL`` of its diagonal entry)
+    try, and False (a pivot below ``CHOL_RTOL`` of its diagonal entry)
     sends the problem to the QR kernel.
     """
     Bq, R, vv, et = fac.Bq, fac.R, fac.vv, fac.et
@@ -147,7 +143,7 @@ def form_cholesky(A, m, n, K, fac):
         d = R[j, j]
         for c in range(j):
             d -= R[j, c] * R[j, c]
-        if not (d > CHOL_PIVOT_RTOL * R[j, j]):
+        if not (d > CHOL_RTOL * R[j, j]):
             return False
         inv = 1.0 / math.sqrt(d)
         R[j, j] = inv
