@@ -422,7 +422,7 @@ def test_lockstep_start_residuals_are_those_of_the_residual_pass():
             load_lane(lanes, l, l, 6, steps, start, res)
         closed = [a.copy() for a in (res.rp, res.rd, res.rg, res.mu)]
         assert (res.code == -1).all()
-        residuals(lanes, 6, res, 0, LANES)
+        residuals(lanes, 6, res)
         for got, want in zip(closed, (res.rp, res.rd, res.rg, res.mu)):
             np.testing.assert_allclose(got, want, rtol=1e-12, atol=1e-12)
 

@@ -41,15 +41,15 @@ START_MARGIN = 0.01
 
 
 @nb.njit(**KERNEL)
-def residuals(lanes, K, res, lo, hi):
-    """Residuals of the embedding in lanes ``lo:hi``, and their status codes (:func:`status_codes`)."""
+def residuals(lanes, K, res):
+    """Residuals of the embedding in every lane, and their status codes (:func:`status_codes`)."""
     A, b, x, y, s, tau, kap = lanes.A, lanes.b, lanes.x, lanes.y, lanes.s, lanes.tau, lanes.kap
     rp, rd = res.rp, res.rd
     n = 1 + 3 * K
     pres, dres, cres, by, xs, xn = res.pres, res.dres, res.cert, res.by, res.rg, res.xnorm
     # rp = A x - b tau, rd = A^T y + s - c tau, x^T s, max |x|, max |rd| in one pass over A; column 0
     # (the one with c) on its own, so that no lane loop tests j (see .minmax.running_max).
-    for l in range(lo, hi):
+    for l in range(L):
         bl = 0.0
         x0 = x[U(0 * L + l)]
         t = s[U(0 * L + l)]
@@ -65,7 +65,7 @@ def residuals(lanes, K, res, lo, hi):
         dres[U(l)] = larger(0.0, abs(t))
         cres[U(l)] = 0.0
     for j in range(1, n):
-        for l in range(lo, hi):
+        for l in range(L):
             xj = x[U(j * L + l)]
             t = s[U(j * L + l)]
             for r in range(6):
@@ -76,19 +76,19 @@ def residuals(lanes, K, res, lo, hi):
             xn[U(l)] = running_max(xn[U(l)], abs(xj))
             dres[U(l)] = running_max(dres[U(l)], abs(t))
             cres[U(l)] = running_max(cres[U(l)], abs(t))
-    for l in range(lo, hi):
+    for l in range(L):
         p = 0.0
         for r in range(6):
             p = larger(p, abs(rp[U(r * L + l)]))
         pres[U(l)] = p
         res.mu[U(l)] = (xs[U(l)] + tau[U(l)] * kap[U(l)]) / (K + 2.0)
         res.rg[U(l)] = x[U(0 * L + l)] - by[U(l)] + kap[U(l)]
-    status_codes(lanes, res, lo, hi)
+    status_codes(lanes, res)
 
 
 @nb.njit(**KERNEL)
-def status_codes(lanes, res, lo, hi):
-    """``res.code``: the termination test of each lane in ``lo:hi`` (that of the single-problem kernel); -1 to go on.
+def status_codes(lanes, res):
+    """``res.code``: the termination test of each lane (that of the single-problem kernel); -1 to go on.
 
     Every lane at once, lanes innermost (the scalar test lane by lane, with
     its divisions and the pass over ``rd`` for the certificate, cost about a
@@ -97,7 +97,7 @@ def status_codes(lanes, res, lo, hi):
     from :func:`residuals`.
     """
     code, cres, tau = res.code, res.cert, lanes.tau
-    for l in range(lo, hi):
+    for l in range(L):
         tl = tau[U(l)]
         pcost = lanes.x[U(0 * L + l)] / tl
         by = res.by[U(l)]
@@ -404,7 +404,7 @@ def solve_lanes(lanes, sc, res, dirs, wk, K, steps, todo, out):
     nxt = 0
     start = start_points(steps, K)
     while True:
-        residuals(lanes, K, res, 0, L)
+        residuals(lanes, K, res)
         busy = 0
         for l in range(L):
             while True:
