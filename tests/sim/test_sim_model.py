@@ -34,9 +34,11 @@ def test_l_profile_splits_into_two_convex_pieces_of_the_same_area():
 @settings(max_examples=30, deadline=None)
 @given(st.integers(5, 12), st.floats(0.2, 0.9), st.integers(0, 10_000))
 def test_star_polygons_split_into_convex_pieces_that_tile_them(n, inner, seed):
-    # A star-shaped polygon (alternating radii): non-convex, simple.
+    # A star-shaped polygon (alternating radii): non-convex, simple. One vertex in each of 2n equal
+    # sectors, so no two neighbours are half a turn apart (sorted uniform angles could leave a gap over
+    # pi: the origin outside and the polygon crossing itself, which the function does not take).
     rng = np.random.default_rng(seed)
-    angles = np.sort(rng.uniform(0, 2 * np.pi, 2 * n))
+    angles = (np.arange(2 * n) + rng.uniform(0.05, 0.95, 2 * n)) * np.pi / n
     radii = np.where(np.arange(2 * n) % 2 == 0, 1.0, inner)
     poly = np.column_stack([radii * np.cos(angles), radii * np.sin(angles)])
     pieces = convex_polygon_pieces(poly)
