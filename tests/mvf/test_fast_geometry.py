@@ -3,7 +3,6 @@
 import numpy as np
 
 from polypus.mvf.fast import geometry
-from polypus.mvf.problem import equilibrium_matrix
 
 FIELDS = ("A", "U", "P_min", "s_hat", "y_hat", "p_G", "n_G")
 
@@ -19,9 +18,8 @@ def _grasps(rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
 
 
 def test_repeated_grasps_and_frictions_are_reduced_once_each_as_alone():
-    """A sweep's cases repeat a (grasp, µ): the call reduces each once (one object for its repeats), every
-    reduction is :func:`reduce_geometry`'s to the last bit, at either rank, and folding µ into a grasp's
-    kept equilibrium matrix leaves that matrix as it was."""
+    """A sweep's cases repeat a (grasp, µ): the call reduces each once (one object for its repeats), and
+    every reduction is :func:`reduce_geometry`'s to the last bit, at either rank."""
     p2, n2 = _grasps(np.random.default_rng(5))
     pick = [0, 1, 1, 0, 1, 0, 1, 1]
     mus = np.array([0.3, 0.3, 0.7, 0.3, 0.3, 0.7, 0.7, 1.1])
@@ -37,12 +35,10 @@ def test_repeated_grasps_and_frictions_are_reduced_once_each_as_alone():
         for f in FIELDS:
             assert np.array_equal(getattr(many[i], f), getattr(one, f)), f
     assert len({id(g) for g in many}) == len(set(keys))
-    kept = geometry._GRASP_MATRICES.get(geometry.array_key(p2[1], n2[1]))
-    assert kept is not None and np.array_equal(kept, equilibrium_matrix(p2[1], n2[1]))
 
 
 def test_a_new_friction_of_a_kept_grasp_is_reduced_afresh():
-    """The µ-independent part is kept per grasp; a µ not seen before still gets its own reduction."""
+    """A kept grasp under a µ not seen before gets its own reduction."""
     p2, n2 = _grasps(np.random.default_rng(6))
     geometry._RECENT.clear()
     a = geometry.reduce_geometry_many(p2[[1]], n2[[1]], 0.4)[0]

@@ -1,8 +1,9 @@
-"""Geometry preprocessing, once per grasp (NumPy): the program in reduced standard form.
+"""Geometry preprocessing, once per grasp: the program in reduced standard form.
 
 Friction is folded into the columns so that every cup is a standard Lorentz
-cone, redundant equality rows (collinear cups) are projected out with an SVD,
-and the initial points of the interior-point method are precomputed.
+cone, redundant equality rows (collinear cups) are projected out with an SVD
+(compiled, :mod:`.reduction`), and the initial points of the interior-point
+method are precomputed.
 """
 
 from __future__ import annotations
@@ -12,8 +13,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..problem import equilibrium_matrix
-from ..recent import Recent, array_key
+from ..recent import Recent
 from .constants import RANK_RTOL
+from .reduction import reduce_grasps
 
 
 @dataclass(frozen=True)
@@ -80,10 +82,36 @@ def reduce_with_friction(p_G: np.ndarray, n_G: np.ndarray, A_grasp: np.ndarray, 
     not changed (the friction is folded into a copy), so one grasp's matrix serves every µ.
     """
     A_full = A_grasp.copy()
-    K = (A_full.shape[1] - 1) // 3
     # Substituting y_k = mu Fn_k turns every friction cone into the standard
     # Lorentz cone ||t_k|| <= y_k.
     A_full[:, 1::3] /= mu
+    return _reduce_scaled(A_full[None], np.array([float(mu)]), p_G[None], n_G[None])[0]
+
+
+def _reduce_scaled(A_full: np.ndarray, mus: np.ndarray, p_G: np.ndarray, n_G: np.ndarray) -> list[ReducedGeometry]:
+    """The reductions of the friction-scaled matrices ``A_full`` (B, 6, n) of grasps ``p_G, n_G`` (B, K, 3).
+
+    The compiled reduction (:func:`.reduction.reduce_grasps`: Householder QR, then Jacobi) for two cups
+    or more; LAPACK's SVD for fewer, and for a grasp the compiled one could not finish.
+    """
+    B, n = A_full.shape[0], A_full.shape[2]
+    K = (n - 1) // 3
+    out: list = [None] * B
+    if n >= 6 and B:
+        ok, m, U, A, P_min, y_hat, s_hat = reduce_grasps(A_full, RANK_RTOL)
+        s_hat = shift_into_cone_many(s_hat, K)
+        for b in np.flatnonzero(ok):
+            out[b] = ReducedGeometry(A[b], int(m[b]), U[b], P_min[b], s_hat[b], y_hat[b], K, float(mus[b]),
+                                     p_G[b], n_G[b])
+    for b in range(B):
+        if out[b] is None:
+            out[b] = _reduce_lapack(A_full[b], float(mus[b]), p_G[b], n_G[b])
+    return out
+
+
+def _reduce_lapack(A_full: np.ndarray, mu: float, p_G: np.ndarray, n_G: np.ndarray) -> ReducedGeometry:
+    """One grasp's reduction through LAPACK's SVD and solves (``A_full`` friction-scaled, 6 x n)."""
+    K = (A_full.shape[1] - 1) // 3
     U, sig, Vt = np.linalg.svd(A_full, full_matrices=True)
     m = int(np.sum(sig > RANK_RTOL * sig[0])) if sig[0] > 0 else 0
     n = A_full.shape[1]
@@ -108,19 +136,18 @@ def reduce_with_friction(p_G: np.ndarray, n_G: np.ndarray, A_grasp: np.ndarray, 
 
 
 #: Reduced geometries of the latest grasps, by the exact bytes of their cups and friction: a sweep or a
-#: retiming solves one grasp under many motions, and the reduction (an SVD, two solves, the cold
+#: retiming solves one grasp under many motions, and the reduction (an SVD, a solve, the cold
 #: start) depends on the grasp alone. A hit is the very result a new reduction would give.
 RECENT_GRASPS = 64
 _RECENT = Recent(RECENT_GRASPS)
 
 
 def reduce_geometry_many(p_G: np.ndarray, n_G: np.ndarray, mu) -> list[ReducedGeometry]:
-    """:func:`reduce_geometry` for B grasps of K cups each: one batched SVD and batched solves.
+    """:func:`reduce_geometry` for B grasps of K cups each, in one compiled call.
 
-    The grasps of full rank (m = 6) are reduced together, by the same
-    factorisations as :func:`reduce_geometry` (so to rounding the same
-    values); any other goes through :func:`reduce_geometry`. The grasps
-    reduced in the latest calls are taken from a small cache (``RECENT_GRASPS``).
+    Every grasp gets the very values :func:`reduce_geometry` gives it (the
+    same operations, grasp by grasp). The grasps reduced in the latest calls
+    are taken from a small cache (``RECENT_GRASPS``).
 
     Parameters
     ----------
@@ -142,8 +169,7 @@ def reduce_geometry_many(p_G: np.ndarray, n_G: np.ndarray, mu) -> list[ReducedGe
     first = {keys[b]: b for b in reversed(range(B)) if out[b] is None}
     todo = sorted(first.values())
     if todo:
-        reduced = dict(zip((keys[b] for b in todo),
-                           _reduce_many(p_G[todo].copy(), n_G[todo].copy(), mus[todo], [grasps[b] for b in todo])))
+        reduced = dict(zip((keys[b] for b in todo), _reduce_many(p_G[todo].copy(), n_G[todo].copy(), mus[todo])))
         for key, rg in reduced.items():
             _RECENT.put(key, rg)
         out = [rg if rg is not None else reduced[k] for rg, k in zip(out, keys)]
@@ -158,9 +184,8 @@ def _grasp_keys(p_G: np.ndarray, n_G: np.ndarray) -> list[tuple]:
     return [((shape, dtype, a.tobytes()), (shape, dtype, c.tobytes())) for a, c in zip(rows_p, rows_n)]
 
 
-def _reduce_many(p_G: np.ndarray, n_G: np.ndarray, mus: np.ndarray, grasps: list[tuple]) -> list[ReducedGeometry]:
-    """The reductions of :func:`reduce_geometry_many`, computed (``grasps``: each grasp's key, for
-    :func:`_grasp_matrix`)."""
+def _reduce_many(p_G: np.ndarray, n_G: np.ndarray, mus: np.ndarray) -> list[ReducedGeometry]:
+    """The reductions of :func:`reduce_geometry_many`, computed."""
     B, K = p_G.shape[:2]
     # The cup columns of every grasp at once: the matrix of all B K cups as one grasp, split by grasp;
     # column 0 of a grasp (Fv) is minus the sum of its cups' Fn columns.
@@ -169,38 +194,7 @@ def _reduce_many(p_G: np.ndarray, n_G: np.ndarray, mus: np.ndarray, grasps: list
     A_full[:, :, 1:] = cups.reshape(6, B, 3 * K).transpose(1, 0, 2)
     A_full[:, :, 0] = -A_full[:, :, 1::3].sum(axis=2)
     A_full[:, :, 1::3] /= mus[:, None, None]
-    # U is 6 x 6 either way once there are 6 columns or more; the reduced SVD skips the full V
-    # (19 x 19 for 6 cups) and gives the same U and singular values.
-    U, sig, _ = np.linalg.svd(A_full, full_matrices=A_full.shape[2] < 6)
-    rank = np.where(sig[:, 0] > 0, (sig > RANK_RTOL * sig[:, :1]).sum(axis=1), 0)
-    out: list = [None] * B
-    full = np.flatnonzero(rank == 6)
-    if len(full):
-        Uf = U[full]
-        A = Uf.transpose(0, 2, 1) @ A_full[full]  # (F, 6, n)
-        G = A @ A.transpose(0, 2, 1)
-        # (F, n, 6), C-contiguous as the kernels take it (a transposed view would be copied at every solve).
-        P_min = np.ascontiguousarray(np.linalg.solve(G, A).transpose(0, 2, 1))
-        y_hat = np.linalg.solve(G, A[:, :, 0:1])[:, :, 0]  # G y = A c with c = e_0
-        s_hat = -(A.transpose(0, 2, 1) @ y_hat[:, :, None])[:, :, 0]
-        s_hat[:, 0] += 1.0
-        s_hat = shift_into_cone_many(s_hat, K)
-        for i, b in enumerate(full):
-            out[b] = ReducedGeometry(A[i], 6, Uf[i], P_min[i], s_hat[i], y_hat[i], K, float(mus[b]), p_G[b], n_G[b])
-    for b in np.flatnonzero(rank != 6):
-        out[b] = reduce_with_friction(p_G[b], n_G[b], _grasp_matrix(grasps[b], p_G[b], n_G[b]), mus[b])
-    return out
-
-
-#: Equilibrium matrices of the latest rank-deficient grasps, by the bytes of their cups: the part of the
-#: reduction that µ leaves alone (the matrix is never changed: each reduction folds µ into a copy).
-_GRASP_MATRICES = Recent(RECENT_GRASPS)
-
-
-def _grasp_matrix(key: tuple, p_G: np.ndarray, n_G: np.ndarray) -> np.ndarray:
-    """:func:`polypus.mvf.problem.equilibrium_matrix` of one grasp, computed once per grasp."""
-    A = _GRASP_MATRICES.get(key)
-    return A if A is not None else _GRASP_MATRICES.put(key, equilibrium_matrix(p_G, n_G))
+    return _reduce_scaled(A_full, mus, p_G, n_G)
 
 
 def shift_into_cone(v: np.ndarray, K: int) -> np.ndarray:

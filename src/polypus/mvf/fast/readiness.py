@@ -20,12 +20,13 @@ from ... import numba_cache
 from .api import solve_mvf_fast, solve_mvf_fast_many
 from .drivers import solve_chunk
 from .lockstep import solve_cold
+from .reduction import reduce_grasps
 from .scaling import normalise_wrenches, unscale_forces
 
 #: The kernels a trajectory solve (:func:`.api.solve_mvf_fast`) calls from Python.
-TRAJECTORY_KERNELS = (normalise_wrenches, solve_chunk, unscale_forces)
+TRAJECTORY_KERNELS = (reduce_grasps, normalise_wrenches, solve_chunk, unscale_forces)
 #: Those of a batch solved cold (no warm start: a grasp search's screening).
-COLD_KERNELS = (normalise_wrenches, solve_cold, unscale_forces)
+COLD_KERNELS = (reduce_grasps, normalise_wrenches, solve_cold, unscale_forces)
 
 
 def kernels_compiled(cold: bool = False) -> bool:
