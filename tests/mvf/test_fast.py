@@ -15,7 +15,7 @@ from polypus.mvf.fast.api import prepare_batch, run_kernels
 from polypus.mvf.fast.constants import OPTIMAL
 from polypus.mvf.fast.continuation import certify_primal
 from polypus.mvf.fast.drivers import CONTINUED, WARM
-from polypus.mvf.fast.warm import certify
+from polypus.mvf.fast.active_set import certify
 from polypus.mvf.fast import (
     fast_path_stats,
     reduce_geometry,

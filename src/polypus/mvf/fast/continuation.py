@@ -37,12 +37,13 @@ import numpy as np
 
 from .constants import JIT, KERNEL, TOL_FEAS, TOL_GAP
 from .minmax import larger
-from .warm import _chol_solve, forces, nearest_multipliers
+from .active_set import _chol_solve
+from .multipliers import forces, nearest_multipliers
 
 
 @nb.njit(**KERNEL)
 def certify_forces(A, m, b, K, x, y, ax):
-    """The primal half of :func:`.warm.certify` and the duality gap, for a dual point already certified.
+    """The primal half of :func:`.active_set.certify` and the duality gap, for a dual point already certified.
 
     ``|A x - b| <= tol``, ``x_0 >= -tol``, every cup's margin
     ``x_{3k+1} - ||(x_{3k+2}, x_{3k+3})|| >= -tol`` (``tol = TOL_FEAS (1 +
@@ -83,7 +84,7 @@ def continuation_operator(A, m, K, cls, fvact, x, y, rows, ww):
     """The map ``ww.G = (D M^T (M M^T)^+)^T`` (m x n) and ``ww.ax = A x`` for the certified forces ``x``.
 
     ``M`` (``rows`` active rows) and its factorisation are ``ww``'s, at the
-    dual point ``y``; ``D`` is :func:`.warm.forces` at ``y``.
+    dual point ``y``; ``D`` is :func:`.multipliers.forces` at ``y``.
     """
     Mt, Q, G, v6, z6, lam = ww.Mt, ww.Q, ww.G, ww.v6, ww.z6, ww.r
     n = 1 + 3 * K

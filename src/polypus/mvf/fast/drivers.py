@@ -23,7 +23,8 @@ import numpy as np
 from .constants import FALLBACK, JIT, KERNEL, OPTIMAL, OPTIMAL_INACC
 from .continuation import continuation_operator, continue_step, refine_step
 from .ipm import ipm_solve, ipm_work
-from .warm import CLASSIFY_RTOL, CLASSIFY_RTOL_LOOSE, classify, warm_step, warm_work
+from .active_set import CLASSIFY_RTOL, CLASSIFY_RTOL_LOOSE, classify, warm_work
+from .warm import warm_step
 
 #: How a step was solved (``path``).
 IPM, WARM, QR_REDONE, CONTINUED = 0, 1, 2, 3
