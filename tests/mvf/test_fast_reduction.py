@@ -1,6 +1,7 @@
 """The compiled grasp reduction (QR, then one-sided Jacobi) against LAPACK's SVD and the identities it must meet."""
 
 import numpy as np
+import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -62,10 +63,11 @@ def test_two_cups_and_a_scaled_grasp():
     _check(1e3 * _scaled(p, n, 0.5))
 
 
-def test_a_grasp_the_sweeps_cannot_reduce_is_reported_not_returned():
-    """A NaN in the matrix stops no loop forever: the grasp comes back not ok (LAPACK decides it then)."""
+@pytest.mark.parametrize("bad", [np.nan, np.inf])
+def test_a_matrix_that_is_not_finite_is_left_to_lapack(bad):
+    """A NaN or an infinity comes back not ok, the other grasps of the call reduced (LAPACK then raises)."""
     A = _scaled(*_grasp(2, 4, False), 0.6)
-    A[2, 3] = np.nan
+    A[2, 3] = bad
     ok = reduce_grasps(np.stack([_scaled(*_grasp(1, 4, False), 0.6), A]), RANK_RTOL)[0]
     assert ok.tolist() == [True, False]
 

@@ -35,8 +35,8 @@ from .constants import JIT, KERNEL
 
 #: Rows of ``R^T`` whose cosine is below this count as orthogonal (a few units of rounding for 6 entries).
 JACOBI_TOL = 6.0 * 2.0 ** -52
-#: Sweeps over the 15 row pairs before giving up (6 to 8 suffice; a grasp that does not converge, say with
-#: a NaN, is reduced by LAPACK instead).
+#: Sweeps over the 15 row pairs before giving up (5 on the cold 6-cup set, the last one finding nothing to
+#: rotate); a grasp that does not converge, or whose matrix is not finite, is left to LAPACK.
 JACOBI_SWEEPS = 40
 
 
@@ -177,6 +177,10 @@ def _reduce_one(A_full, b, rank_rtol, work, U, A, P, y_hat, s_hat):
     """Grasp ``b`` of :func:`reduce_grasps`, into row ``b`` of its outputs: its rank, or -1 on failure."""
     W, R, M, V, G, L, Z, sig, norms2, order = work
     n = A_full.shape[2]
+    for r in range(6):
+        for j in range(n):
+            if not math.isfinite(A_full[b, r, j]):  # LAPACK's to judge (it raises on NaN)
+                return -1
     _triangular_factor(A_full, b, W, R)
     for i in range(6):  # M = R^T
         for j in range(6):
