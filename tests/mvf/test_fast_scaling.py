@@ -14,8 +14,8 @@ import numpy as np
 import pytest
 
 from polypus.defaults import BINDING_RTOL
-from polypus.mvf.fast.constants import (CONSISTENCY_RTOL, INCONSISTENT, INFEASIBLE, MAX_ITER, OPTIMAL, OPTIMAL_INACC,
-                                        ZERO)
+from polypus.mvf.fast.constants import (CONSISTENCY_RTOL, INCONSISTENT, INFEASIBLE, MAX_ITERATIONS, NUMERICAL, OPTIMAL,
+                                        OPTIMAL_INACC, ZERO)
 from polypus.mvf.fast.pool import run_all
 from polypus.mvf.fast.scaling import normalise_wrenches, unscale_forces
 from polypus.mvf.problem import classify_contacts, row_norms
@@ -84,15 +84,17 @@ def test_unscale_forces_is_numpy_bit_for_bit():
     status[::17] = ZERO
     status[::19] = INFEASIBLE
     status[::23] = OPTIMAL_INACC
-    status[::29] = MAX_ITER
+    status[::29] = MAX_ITERATIONS
+    status[::31] = NUMERICAL
     X[status == INFEASIBLE] = np.nan  # what the kernels leave there may be anything
     bnorm = rng.uniform(0.1, 1e3, N)
     mu = rng.uniform(0.2, 1.0, N)
-    got = unscale_forces(X, status, bnorm, mu, BINDING_RTOL)
+    *got, failed = unscale_forces(X, status, bnorm, mu, BINDING_RTOL)
     want = _numpy_unscale(X, status, bnorm, mu)
     for g, w in zip(got, want):
         assert _same_bits(g, w)
     assert got[4].any() and got[5].any() and not got[1].all()
+    assert failed == np.isin(status, (MAX_ITERATIONS, NUMERICAL)).sum() > 0
 
 
 def test_run_all_keeps_order_and_raises():

@@ -166,12 +166,12 @@ def _to_solutions(batch: _Batch, X: np.ndarray, status: np.ndarray, wrenches: li
     """Undo the scalings of every step at once, split by grasp; re-solve the rare failed steps with Clarabel."""
     geoms = batch.geoms
     mu = np.array([g.mu for g in geoms])[batch.geo]
-    names = np.take(STATUS_NAMES, status)  # one gather (fancy indexing of strings is slower)
     # Unscaling and contact flags: one compiled loop, bit for bit the NumPy expressions of classify_contacts.
-    mvf, feasible, normal, tangential, at_limit, at_zero = unscale_forces(
+    mvf, feasible, normal, tangential, at_limit, at_zero, n_failed = unscale_forces(
         np.ascontiguousarray(X), status, batch.bnorm, mu, BINDING_RTOL)
-    bad = (status == MAX_ITERATIONS) | (status == NUMERICAL)
-    any_bad = bool(bad.any())  # nearly never: then no search per grasp (5 us each)
+    names = np.take(STATUS_NAMES, status)  # one gather (fancy indexing of strings is slower)
+    any_bad = n_failed > 0  # nearly never: then a search per grasp (5 us each)
+    bad = (status == MAX_ITERATIONS) | (status == NUMERICAL) if any_bad else None
     out, start = [], 0
     for rg, w in zip(geoms, wrenches):
         sl = slice(start, start + len(w))

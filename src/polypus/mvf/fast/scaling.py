@@ -21,7 +21,7 @@ import math
 import numba as nb
 import numpy as np
 
-from .constants import CONSISTENCY_RTOL, INCONSISTENT, OPTIMAL, OPTIMAL_INACC, ZERO
+from .constants import CONSISTENCY_RTOL, INCONSISTENT, MAX_ITERATIONS, NUMERICAL, OPTIMAL, OPTIMAL_INACC, ZERO
 
 #: As :data:`.constants.JIT` but without ``fastmath``: bit for bit NumPy's arithmetic.
 EXACT = dict(cache=True, error_model="numpy", nogil=True)
@@ -92,7 +92,9 @@ def unscale_forces(X, status, bnorm, mu_step, rtol):
     Returns
     -------
     mvf : (N,), feasible : (N,) bool, normal : (N, K), tangential : (N, K, 2),
-    at_limit, at_zero : (N, K) bool
+    at_limit, at_zero : (N, K) bool,
+    failed : int
+        The steps no kernel certified (``MAX_ITERATIONS``, ``NUMERICAL``), for Clarabel to solve again.
     """
     N = X.shape[0]
     K = (X.shape[1] - 1) // 3
@@ -102,9 +104,11 @@ def unscale_forces(X, status, bnorm, mu_step, rtol):
     tangential = np.empty((N, K, 2))
     at_limit = np.empty((N, K), dtype=np.bool_)
     at_zero = np.empty((N, K), dtype=np.bool_)
+    failed = 0
     for t in range(N):
         st = status[t]
         ok = st == OPTIMAL or st == OPTIMAL_INACC or st == ZERO
+        failed += st == MAX_ITERATIONS or st == NUMERICAL
         feasible[t] = ok
         bn = bnorm[t]
         mu = mu_step[t]
@@ -128,4 +132,4 @@ def unscale_forces(X, status, bnorm, mu_step, rtol):
             zero = fn <= scale
             at_zero[t, k] = zero
             at_limit[t, k] = (not zero) and (mu * fn - math.sqrt(tu * tu + tv * tv) <= scale)
-    return mvf, feasible, normal, tangential, at_limit, at_zero
+    return mvf, feasible, normal, tangential, at_limit, at_zero, failed
