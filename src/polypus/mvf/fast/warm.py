@@ -99,16 +99,7 @@ def _warm_kkt(A, m, b, K, cls, fvact, y, lam, p, Mt, r, nus, J, N, F, d, dq, din
                     t += J[e, a] * J[e, c]
                 N[a, c] = t
         _chol_sd(N, q, dinvq)
-        for j in range(q):
-            t = dq[j]
-            for k in range(j):
-                t -= N[j, k] * d[k]
-            d[j] = t * dinvq[j]
-        for j in range(q - 1, -1, -1):
-            t = d[j]
-            for k in range(j + 1, q):
-                t -= N[k, j] * d[k]
-            d[j] = t * dinvq[j]
+        _chol_solve(N, dinvq, q, dq, d)
         for c in range(m):
             y[c] += d[c]
         for j in range(p):
