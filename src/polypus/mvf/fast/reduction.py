@@ -40,7 +40,7 @@ JACOBI_TOL = 6.0 * 2.0 ** -52
 JACOBI_SWEEPS = 40
 
 
-@nb.njit(**KERNEL)
+@nb.njit(inline="always", **KERNEL)
 def _triangular_factor(A_full, b, W, R):
     """``R`` (6 x 6, upper) of the Householder QR of ``A_full[b]^T`` (n x 6); zero columns where rank is lost.
 
@@ -78,7 +78,7 @@ def _triangular_factor(A_full, b, W, R):
             R[j, k] = W[k, j]
 
 
-@nb.njit(**KERNEL)
+@nb.njit(inline="always", **KERNEL)
 def _row_dot(M, p, q):
     """``M[p] . M[q]`` for the rows of a 6 x 6 matrix."""
     s = 0.0
@@ -87,7 +87,7 @@ def _row_dot(M, p, q):
     return s
 
 
-@nb.njit(**KERNEL)
+@nb.njit(inline="always", **KERNEL)
 def _rotate_rows(M, p, q, c, s):
     """``(M[p], M[q]) <- (c M[p] - s M[q], s M[p] + c M[q])`` for a 6 x 6 matrix."""
     for i in range(6):
@@ -96,7 +96,7 @@ def _rotate_rows(M, p, q, c, s):
         M[q, i] = s * x + c * y
 
 
-@nb.njit(**KERNEL)
+@nb.njit(inline="always", **KERNEL)
 def _jacobi_rows(M, V, norms2):
     """Orthogonalise the rows of ``M`` (6 x 6) by plane rotations, accumulated in ``V`` (from the identity).
 
@@ -131,7 +131,7 @@ def _jacobi_rows(M, V, norms2):
     return False
 
 
-@nb.njit(**KERNEL)
+@nb.njit(inline="always", **KERNEL)
 def _decreasing(values, order):
     """``order``: the indices of ``values`` (6) by decreasing value, ties in index order (insertion sort)."""
     for i in range(6):
@@ -142,7 +142,7 @@ def _decreasing(values, order):
         order[j] = i
 
 
-@nb.njit(**KERNEL)
+@nb.njit(inline="always", **KERNEL)
 def _cholesky_solve(G, L, m, Z):
     """Solve ``G X = Z`` for the first ``m`` rows of ``Z`` (m x n), in place, through the Cholesky factor
     ``L`` of ``G`` (m x m, SPD); False if ``G`` is not numerically positive definite."""
