@@ -72,6 +72,20 @@ def warm_work(K):
 
 
 @nb.njit(**KERNEL)
+def cup_dual(A, m, i, y):
+    """``A_k^T y`` of the cup whose columns start at ``i``: minus its dual slack ``s_k`` (``c_k = 0``)."""
+    u0 = 0.0
+    u1 = 0.0
+    u2 = 0.0
+    for r in range(m):
+        yr = y[r]
+        u0 += A[r, i] * yr
+        u1 += A[r, i + 1] * yr
+        u2 += A[r, i + 2] * yr
+    return u0, u1, u2
+
+
+@nb.njit(**KERNEL)
 def classify(A, m, K, x, y, cls, xrtol):
     """Active set of a solution ``(x, y)``: cup states in ``cls``; returns whether ``s_0 = 0``.
 
@@ -87,14 +101,7 @@ def classify(A, m, K, x, y, cls, xrtol):
     smax = larger(1.0, abs(s0))
     for k in range(K):
         i = 1 + 3 * k
-        u0 = 0.0
-        u1 = 0.0
-        u2 = 0.0
-        for r in range(m):
-            yr = y[r]
-            u0 += A[r, i] * yr
-            u1 += A[r, i + 1] * yr
-            u2 += A[r, i + 2] * yr
+        u0, u1, u2 = cup_dual(A, m, i, y)
         xn = math.sqrt(x[i] * x[i] + x[i + 1] * x[i + 1] + x[i + 2] * x[i + 2])
         sn = math.sqrt(u0 * u0 + u1 * u1 + u2 * u2)
         if xn <= xrtol * xmax:
@@ -126,14 +133,7 @@ def _build_rows(A, m, K, y, cls, fvact, Mt, r, nus):
         if st == DETACHED:
             continue
         i = 1 + 3 * k
-        u0 = 0.0
-        u1 = 0.0
-        u2 = 0.0
-        for c in range(m):
-            yc = y[c]
-            u0 += A[c, i] * yc
-            u1 += A[c, i + 1] * yc
-            u2 += A[c, i + 2] * yc
+        u0, u1, u2 = cup_dual(A, m, i, y)
         if st == STICKING:
             for c in range(m):
                 Mt[p, c] = A[c, i]

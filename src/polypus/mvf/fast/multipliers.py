@@ -16,7 +16,7 @@ import math
 
 import numba as nb
 
-from .active_set import SLIDING, STICKING, _chol_solve
+from .active_set import SLIDING, STICKING, _chol_solve, cup_dual
 from .constants import KERNEL
 from .minmax import larger
 
@@ -84,11 +84,7 @@ def forces(A, m, K, cls, fvact, x, y, lam, nus):
             a = lam[q]
             q += 1
             # column A_k (1, u/|u|): the force on the boundary opposite to s_k
-            u1 = 0.0
-            u2 = 0.0
-            for c in range(m):
-                u1 += A[c, i + 1] * y[c]
-                u2 += A[c, i + 2] * y[c]
+            _, u1, u2 = cup_dual(A, m, i, y)
             x[i] = a
             x[i + 1] = a * u1 / nus[k]
             x[i + 2] = a * u2 / nus[k]

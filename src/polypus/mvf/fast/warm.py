@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import numba as nb
 
-from .active_set import DETACHED, SLIDING, STICKING, _build_rows, _chol_sd, _chol_solve, _gram_chol, certify
+from .active_set import DETACHED, SLIDING, STICKING, _build_rows, _chol_solve, _gram_chol, certify, cup_dual
 from .constants import KERNEL, TOL_FEAS
 from .minmax import larger
 from .multipliers import _signed_row, _signs_restored, forces, nearest_multipliers
@@ -65,11 +65,7 @@ def _warm_kkt(A, m, b, K, cls, fvact, y, lam, p, Mt, r, nus, J, N, F, d, dq, din
                 row += 3
             elif st == SLIDING:
                 i = 1 + 3 * k
-                u1 = 0.0
-                u2 = 0.0
-                for c in range(m):
-                    u1 += A[c, i + 1] * y[c]
-                    u2 += A[c, i + 2] * y[c]
+                _, u1, u2 = cup_dual(A, m, i, y)
                 nu = nus[k]
                 e1 = u1 / nu
                 e2 = u2 / nu
@@ -93,12 +89,7 @@ def _warm_kkt(A, m, b, K, cls, fvact, y, lam, p, Mt, r, nus, J, N, F, d, dq, din
             for c in range(q):
                 t += J[c, a] * F[c]
             dq[a] = -t
-            for c in range(a + 1):
-                t = 0.0
-                for e in range(q):
-                    t += J[e, a] * J[e, c]
-                N[a, c] = t
-        _chol_sd(N, q, dinvq)
+        _gram_chol(J, q, q, N, dinvq)
         _chol_solve(N, dinvq, q, dq, d)
         for c in range(m):
             y[c] += d[c]
