@@ -72,16 +72,7 @@ def reduce_geometry(p_G: np.ndarray, n_G: np.ndarray, mu: float) -> ReducedGeome
     """
     p_G = np.atleast_2d(np.asarray(p_G, dtype=float))
     n_G = np.atleast_2d(np.asarray(n_G, dtype=float))
-    return reduce_with_friction(p_G, n_G, equilibrium_matrix(p_G, n_G), mu)
-
-
-def reduce_with_friction(p_G: np.ndarray, n_G: np.ndarray, A_grasp: np.ndarray, mu: float) -> ReducedGeometry:
-    """The µ-dependent part of :func:`reduce_geometry`, from the grasp's equilibrium matrix ``A_grasp``.
-
-    ``A_grasp`` (6, 1 + 3K) is :func:`polypus.mvf.problem.equilibrium_matrix` of ``p_G, n_G``; it is
-    not changed (the friction is folded into a copy), so one grasp's matrix serves every µ.
-    """
-    A_full = A_grasp.copy()
+    A_full = equilibrium_matrix(p_G, n_G)
     # Substituting y_k = mu Fn_k turns every friction cone into the standard
     # Lorentz cone ||t_k|| <= y_k.
     A_full[:, 1::3] /= mu
