@@ -232,8 +232,8 @@ def _reduce_one(A_full, b, rank_rtol, work, U, A, P, y_hat, s_hat):
 def reduce_grasps(A_full, rank_rtol):
     """Reduce every grasp of ``A_full`` (B, 6, n), n >= 6: ``(ok, m, U, A, P_min, y_hat, s_hat)``.
 
-    ``ok[b]`` is False where the Jacobi sweeps or the Cholesky factor of ``A A^T`` failed (the caller
-    reduces that grasp by LAPACK instead). ``m[b]``: the rank, the singular values above ``rank_rtol``
+    ``ok[b]`` is False where the matrix is not finite, or the Jacobi sweeps or the Cholesky factor of
+    ``A A^T`` failed (the caller reduces that grasp by LAPACK instead). ``m[b]``: the rank, the singular values above ``rank_rtol``
     times the largest. ``A[b]``: the first ``m`` rows ``U_m^T A_full``, in decreasing singular value,
     then zeros. ``P_min[b]`` (n, 6): ``A_m^T (A_m A_m^T)^-1``, zero-padded. ``y_hat[b]``: the
     least-squares dual start ``(A_m A_m^T)^-1 A_m e_0``, and ``s_hat[b] = e_0 - A_m^T y_hat`` (not yet
