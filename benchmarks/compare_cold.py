@@ -92,17 +92,25 @@ def main() -> None:
     ap.add_argument("--geoms", type=int, default=COLD_GRASPS)
     ap.add_argument("--steps", type=int, default=COLD_STEPS)
     ap.add_argument("--trajectory", action="store_true", help="paper-box-mu0.6 with warm starts instead")
+    ap.add_argument("--cpu", type=int, default=None, help="the core both processes run on (default: the first)")
     args = ap.parse_args()
     for src in (args.old_src, args.new_src):
         if not os.path.isdir(os.path.join(src, "polypus")):
             ap.error(f"{src}: no polypus package in this folder (give a tree's src folder)")
+    # Both processes on one core: on two cores of a shared host one tree could sit on the slower core
+    # for the whole comparison (the order bias of earlier comparisons).
+    cpu = min(os.sched_getaffinity(0)) if args.cpu is None else args.cpu
+
+    def pin() -> None:
+        os.sched_setaffinity(0, {cpu})
+
     procs = []
     for src in (args.old_src, args.new_src):
         print(f"loading {src} (compiles its kernels if they are not cached: about a minute)", file=sys.stderr)
         role = ["--trajectory-child"] if args.trajectory else ["--child", str(args.geoms), str(args.steps), str(COLD_SEED)]
         proc = subprocess.Popen([sys.executable, __file__, *role],
                                 stdin=subprocess.PIPE, stdout=subprocess.PIPE,
-                                text=True, env=dict(os.environ, PYTHONPATH=src))
+                                text=True, env=dict(os.environ, PYTHONPATH=src), preexec_fn=pin)
         if proc.stdout.readline().strip() != "ready":
             sys.exit(f"{src}: the timing process failed to start")
         procs.append(proc)

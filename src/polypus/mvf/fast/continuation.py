@@ -62,13 +62,21 @@ def certify_forces(A, m, b, K, x, y, ax):
         i = 1 + 3 * k
         a = x[i] + xtol
         ok = ok and a >= 0.0 and a * a >= x[i + 1] * x[i + 1] + x[i + 2] * x[i + 2]
+    # A x with the six rows' sums side by side (A has six rows, zero past m): each row is still summed
+    # over j in order, but the six chains of dependent additions overlap instead of running one by one.
+    t0 = t1 = t2 = t3 = t4 = t5 = 0.0
+    for j in range(n):
+        xj = x[j]
+        t0 += A[0, j] * xj
+        t1 += A[1, j] * xj
+        t2 += A[2, j] * xj
+        t3 += A[3, j] * xj
+        t4 += A[4, j] * xj
+        t5 += A[5, j] * xj
+    ax[0], ax[1], ax[2], ax[3], ax[4], ax[5] = t0, t1, t2, t3, t4, t5
     by = 0.0
     for r in range(m):
-        t = 0.0
-        for j in range(n):
-            t += A[r, j] * x[j]
-        ax[r] = t
-        ok = ok and abs(t - b[r]) <= xtol
+        ok = ok and abs(ax[r] - b[r]) <= xtol
         by += b[r] * y[r]
     return ok and abs(x[0] - by) <= TOL_GAP * larger(1.0, abs(x[0]))
 
