@@ -96,6 +96,8 @@ def _chunk_bounds(geo: np.ndarray, threads: int, min_chunk: int = 256) -> np.nda
     """
     N = len(geo)
     length = max(min_chunk, -(-N // max(threads, 1)))
+    if length >= N:  # one chunk (one thread, or a short trajectory): no set of bounds to build
+        return np.array([0, N] if N else [0], dtype=np.int64)
     return np.array(sorted(set(range(0, N, length)) | {N}), dtype=np.int64)
 
 
@@ -138,11 +140,14 @@ def _results(batch: _Batch, every_step_stored: bool) -> Results:
     if every_step_stored:
         X, Y = np.empty((N, n)), np.empty((N, 6))
         presolved = np.flatnonzero(batch.pre_status >= 0)
-        X[presolved] = np.nan
-        Y[presolved] = np.nan
+        if len(presolved):  # along a trajectory, nearly never
+            X[presolved] = np.nan
+            Y[presolved] = np.nan
     else:
         X, Y = np.full((N, n), np.nan), np.full((N, 6), np.nan)
-    return Results(X, Y, batch.pre_status.copy(), np.zeros(N, dtype=np.int64), np.full(N, -1, dtype=np.int64))
+    path = np.empty(N, dtype=np.int64)
+    path.fill(-1)  # not np.full: its Python wrapper is most of a short trajectory's cost here
+    return Results(X, Y, batch.pre_status.copy(), np.zeros(N, dtype=np.int64), path)
 
 
 def _run_cold(batch: _Batch, steps: Steps, threads: int, out: Results) -> None:
