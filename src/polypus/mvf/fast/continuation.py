@@ -19,9 +19,13 @@ forces rescaled to this step,
 
 and ``A x0`` is the previous step's ``A x`` (computed by its certificate)
 times the rescaling: a step costs one n x m product, and the map ``G`` is
-formed once per factorisation. The result is certified like every other
-answer: the primal part of the certificate (``A x = b``, ``x`` in the cones,
-duality gap ``|x_0 - b^T y|``) is checked afresh on the new ``x``; the dual
+formed once per factorisation. As ``A G = I``, the steps of a run from the
+same previous step do not depend on one another (:func:`continue_run`): they
+are formed and certified many at a time, in vector loops across steps.
+
+Each result is certified like every other answer: the primal part of the
+certificate (``A x = b``, ``x`` in the cones, duality gap ``|x_0 - b^T y|``)
+is checked afresh on the new ``x``; the dual
 part (``s = c - A^T y`` in the cones) is the previous step's, which holds
 because ``y`` is unchanged. If the certificate fails the multipliers are
 projected again with the factorisation itself (iterative refinement, two
@@ -35,8 +39,9 @@ from __future__ import annotations
 import numba as nb
 import numpy as np
 
-from .constants import JIT, KERNEL, TOL_FEAS, TOL_GAP
-from .minmax import larger
+from .constants import JIT, KERNEL, OPTIMAL, TOL_FEAS, TOL_GAP
+from .lane_state import U
+from .minmax import larger, running_max
 from .active_set import _chol_solve
 from .multipliers import forces, nearest_multipliers
 
@@ -116,26 +121,147 @@ def continuation_operator(A, m, K, cls, fvact, x, y, rows, ww):
         ww.ax[r] = t
 
 
-@nb.njit(**KERNEL)
-def continue_step(A, m, b, K, f, xp, y, G, ax, xt):
-    """Forces ``xt`` for the new wrench ``b`` with the previous active set, dual and factorisation.
+#: Most steps :func:`continue_run` solves together (the lanes of its vector loops, and their stride),
+#: and the fewest it starts a run with: each block certified in full doubles the next one's lanes. The
+#: lanes of a block past its first failed certificate are work lost, so a run starts short. The lane
+#: loops' trip count is the block's, known at run time: with a constant trip count of 16 LLVM unrolled
+#: them instead of vectorising them (250 ns a 6-cup step, against 100 ns in blocks of 64).
+RUN_LANES = 64
+FIRST_LANES = 8
+R = RUN_LANES
 
-    ``xp`` holds the previous step's certified forces and ``f`` the rescaling
-    to this step's normalisation; ``y`` the previous (certified) dual; ``G``
-    the map of :func:`continuation_operator` and ``ax = A xp``. Returns True
-    when ``xt`` is certified (``ax`` is then its ``A x``). Takes the arrays
-    it needs rather than the whole workspace (a call passes every member of a
-    NamedTuple); called rather than inlined into the driver, where its array
-    accesses would be reference counted.
+
+@nb.njit(**JIT)
+def run_work(K):
+    """Workspace of :func:`continue_run`: ``(z, xr, br, axr, cr, lr)`` (lane index last)."""
+    n = 1 + 3 * K
+    return np.empty(n), np.empty(n * R), np.empty(6 * R), np.empty(6 * R), np.empty(R), np.empty(4 * R)
+
+
+@nb.njit(**KERNEL)
+def continue_run(A, m, b, bnorm, geo, skip, g, K, t, stop, bn0, xp, ax, y, G, work, way, X, Y, status, iters, path):
+    """Steps ``t, t + 1, ...`` of grasp ``g`` by the continuation, ``RUN_LANES`` at a time, while certified.
+
+    The previous step's forces ``xp`` (wrench norm ``bn0``, ``ax = A xp``)
+    split into the part the active rows fix and the rest, ``z = xp - G^T A xp``
+    (``G^T A`` projects onto the forces the rows see, as ``A G^T = I``). One
+    continuation step, ``x = f xp + G^T (b - f A xp)`` with ``f = bn0 / ||w||``,
+    is ``f z + G^T b``; and as ``G^T A z = 0``, a run of steps from the same
+    previous step is
+
+        x_t = (bn0 / bnorm_t) z + G^T b_t,
+
+    the very forces the steps taken one by one give, without the rounding
+    they pass on from step to step. So the steps of a run are independent:
+    ``RUN_LANES`` of them are formed and certified side by side, lanes
+    innermost (:data:`.lane_state.U`'s indexing), each with the whole primal
+    certificate of :func:`certify_forces` (the dual, unchanged, is
+    certified already). ``work``: :func:`run_work`.
+
+    The certified steps are stored (``path`` ``way``) and ``xp``, ``ax``
+    become the last one's. Returns the first step not solved: a presolved
+    step, another grasp, ``stop``, or the first step whose certificate
+    failed (the driver's other tries take it from there).
     """
+    z, xr, br, axr, cr, lr = work
     n = 1 + 3 * K
     for j in range(n):
-        xt[j] = f * xp[j]
+        z[j] = xp[j]
     for c in range(m):
-        rc = b[c] - f * ax[c]
+        a = ax[c]
         for j in range(n):
-            xt[j] += G[c, j] * rc
-    return certify_forces(A, m, b, K, xt, y, ax)
+            z[j] -= G[c, j] * a
+    lanes = FIRST_LANES
+    while t < stop:
+        cnt = 0
+        while cnt < lanes and t + cnt < stop and not skip[t + cnt] and geo[t + cnt] == g:
+            cnt += 1
+        if cnt == 0:
+            break
+        for l in range(cnt):
+            st = t + l
+            cr[U(l)] = bn0 / bnorm[st]
+            for c in range(6):
+                br[U(c * R + l)] = b[st, c]
+        for j in range(n):
+            zj = z[j]
+            for l in range(cnt):
+                xr[U(j * R + l)] = cr[U(l)] * zj
+        for c in range(m):
+            for j in range(n):
+                gcj = G[c, j]
+                for l in range(cnt):
+                    xr[U(j * R + l)] += gcj * br[U(c * R + l)]
+        _certify_lanes(A, m, K, y, xr, br, axr, lr, cnt)
+        solved = cnt
+        for l in range(cnt):
+            if lr[U(2 * R + l)] == 0.0:
+                solved = l
+                break
+        for l in range(solved):
+            st = t + l
+            for j in range(n):
+                X[st, j] = xr[U(j * R + l)]
+            for r in range(6):
+                Y[st, r] = y[r]
+            status[st] = OPTIMAL
+            iters[st] = 0
+            path[st] = way
+        if solved > 0:
+            last = solved - 1
+            for j in range(n):
+                xp[j] = xr[U(j * R + last)]
+            for r in range(6):
+                ax[r] = axr[U(r * R + last)]
+        t += solved
+        if solved < cnt:
+            break
+        lanes = min(2 * lanes, R)
+    return t
+
+
+@nb.njit(**KERNEL)
+def _certify_lanes(A, m, K, y, xr, br, axr, lr, nl):
+    """:func:`certify_forces` of lanes ``0:nl`` of ``xr`` at once: ``lr[2R + l]`` 1.0 where lane ``l`` passes, else 0.0.
+
+    ``axr`` receives each lane's ``A x``. ``lr``'s rows: max |x|, the tolerance, the verdict, ``b^T y``.
+    """
+    n = 1 + 3 * K
+    for l in range(nl):
+        lr[U(l)] = larger(0.0, abs(xr[U(l)]))
+    for j in range(1, n):
+        for l in range(nl):
+            lr[U(l)] = running_max(lr[U(l)], abs(xr[U(j * R + l)]))
+    for l in range(nl):
+        tol = TOL_FEAS * (1.0 + lr[U(l)])
+        lr[U(R + l)] = tol
+        lr[U(2 * R + l)] = 1.0 if xr[U(l)] >= -tol else 0.0
+        lr[U(3 * R + l)] = 0.0
+    for k in range(K):
+        i = 1 + 3 * k
+        for l in range(nl):
+            a = xr[U(i * R + l)] + lr[U(R + l)]
+            u = xr[U((i + 1) * R + l)]
+            v = xr[U((i + 2) * R + l)]
+            inside = (a >= 0.0) & (a * a >= u * u + v * v)
+            lr[U(2 * R + l)] = lr[U(2 * R + l)] if inside else 0.0
+    for r in range(6):
+        for l in range(nl):
+            axr[U(r * R + l)] = 0.0
+        for j in range(n):
+            arj = A[r, j]
+            for l in range(nl):
+                axr[U(r * R + l)] += arj * xr[U(j * R + l)]
+    for r in range(m):
+        yr = y[r]
+        for l in range(nl):
+            close = abs(axr[U(r * R + l)] - br[U(r * R + l)]) <= lr[U(R + l)]
+            lr[U(2 * R + l)] = lr[U(2 * R + l)] if close else 0.0
+            lr[U(3 * R + l)] += br[U(r * R + l)] * yr
+    for l in range(nl):
+        x0 = xr[U(l)]
+        gap = abs(x0 - lr[U(3 * R + l)]) <= TOL_GAP * larger(1.0, abs(x0))
+        lr[U(2 * R + l)] = lr[U(2 * R + l)] if gap else 0.0
 
 
 @nb.njit(**KERNEL)

@@ -1,7 +1,8 @@
 """Trajectory driver (numba): a contiguous chunk of steps with one workspace (chunks run in parallel threads).
 
 Each step of a chunk tries, in order: the active-set continuation (one
-solve with the previous factorisation, :mod:`.continuation`), the warm
+product with the previous factorisation, :mod:`.continuation`; a run of
+such steps is solved in blocks, many steps at a time), the warm
 path (active-set Newton from the previous solution, :mod:`.warm`), the
 interior-point method (:mod:`.ipm`). Every accepted answer is certified.
 ``path[t]`` records which one solved step ``t``: ``CONTINUED``, ``WARM``,
@@ -21,7 +22,7 @@ import numba as nb
 import numpy as np
 
 from .constants import FALLBACK, JIT, KERNEL, OPTIMAL, OPTIMAL_INACC
-from .continuation import continuation_operator, continue_step, refine_step
+from .continuation import continuation_operator, continue_run, refine_step, run_work
 from .ipm import ipm_solve, ipm_work
 from .active_set import CLASSIFY_RTOL, CLASSIFY_RTOL_LOOSE, classify, warm_work
 from .warm import warm_step
@@ -75,7 +76,7 @@ def solve_chunk(steps, K, warm, start, stop, out):
     x = np.empty(n)
     s = np.empty(n)
     y = np.zeros(6)
-    bt = np.zeros(6)
+    rw = run_work(K)
     # Initial values computed, not literal: a literal False or 0 passed on to
     # a kernel makes numba compile that kernel a second time for the literal.
     unset = warm != warm
@@ -91,9 +92,11 @@ def solve_chunk(steps, K, warm, start, stop, out):
     cur_g = geo[start] if stop > start else 0
     m = m_all[cur_g]
     A = A_all[cur_g]
-    for t in range(start, stop):
+    t = start
+    while t < stop:
         if skip[t]:
             have = False
+            t += 1
             continue
         g = geo[t]
         if g != cur_g:  # a view per grasp, not per step (each costs two atomic reference counts)
@@ -101,18 +104,26 @@ def solve_chunk(steps, K, warm, start, stop, out):
             m = m_all[g]
             A = A_all[g]
         if have and g == prev_g:
+            # y is the previous step's: only the forces change
+            if rows > 0:  # the continuation, as far as its steps are certified
+                done = continue_run(A, m, b, bnorm, geo, skip, g, K, t, stop, prev_bn, xp, ax, y, G, rw, CONTINUED,
+                                    X, Y, status, iters, path)
+                if done > t:
+                    prev_bn = bnorm[done - 1]
+                # The step that ended the run: presolved, another grasp or the end (looked at afresh), or one
+                # whose certificate failed (on to the other tries).
+                missed = done < stop and not skip[done] and geo[done] == g
+                t = done
+                if not missed:
+                    continue
             f = prev_bn / bnorm[t]
-            for c in range(m):  # a copy, not a view: no reference count per step
-                bt[c] = b[t, c]
-            hit = rows > 0 and continue_step(A, m, bt, K, f, xp, y, G, ax, xt)
-            if not hit:
-                for j in range(n):
-                    xp[j] *= f
-                    x[j] = xp[j]
-                hit = rows > 0 and refine_step(A, m, b[t], K, cls, fvact, x, y, rows, ww)
-            if hit:  # y is the previous step's: only the forces change
+            for j in range(n):
+                xp[j] *= f
+                x[j] = xp[j]
+            if rows > 0 and refine_step(A, m, b[t], K, cls, fvact, x, y, rows, ww):
                 _accept(t, n, xt, y, xp, yp, CONTINUED, X, Y, status, iters, path)
                 prev_bn = bnorm[t]
+                t += 1
                 continue
             for r in range(6):
                 y[r] = yp[r]
@@ -135,6 +146,7 @@ def solve_chunk(steps, K, warm, start, stop, out):
                     continuation_operator(A, m, K, cls, fvact, x, y, rows, ww)
                 _accept(t, n, x, y, xp, yp, WARM, X, Y, status, iters, path)
                 prev_bn = bnorm[t]
+                t += 1
                 continue
         # The Cholesky path first, the QR kernel where it cannot finish (see .ipm).
         st, it = ipm_solve(A, m, b[t], steps.P[g], steps.shat[g], steps.yhat[g], K, x, y, s, w, cholesky)
@@ -160,3 +172,4 @@ def solve_chunk(steps, K, warm, start, stop, out):
                 yp[r] = y[r]
             prev_g = g
             prev_bn = bnorm[t]
+        t += 1

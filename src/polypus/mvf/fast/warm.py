@@ -172,7 +172,7 @@ def warm_step(A, m, b, K, cls, fvact, x, y, s, ww):
     -------
     rows : int
         The number of active rows whose factorisation ``ww.L`` (at the final
-        ``y``) the next step may reuse (:func:`.continuation.continue_step`);
+        ``y``) the next steps may reuse (:func:`.continuation.continue_run`);
         0 on success without a reusable factorisation, -1 on failure.
     """
     Mt, r, nus, L, dinv, v6, z6 = ww.Mt, ww.r, ww.nus, ww.L, ww.dinv, ww.v6, ww.z6
