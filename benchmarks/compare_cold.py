@@ -9,7 +9,9 @@ benchmark's), compiles or loads its kernels and warms up; then the two are asked
 round, for one timing each: the lock-step kernel alone (``run_kernels(..., warm=False)``) and end to
 end (``solve_mvf_fast_many(..., warm=False)``), one core. Each round's ratio compares two runs a few
 tens of milliseconds apart, so a slow minute of the machine slows both; the median ratio over the
-rounds is the comparison, the best times are the speeds.
+rounds is the comparison, the best times are the speeds. Both processes run on one core (``--cpu``):
+on two cores of a shared host, one tree could sit on the slower core for the whole comparison (an
+earlier comparison's ratio was 0.66-0.85x in one order of the trees and the reverse in the other).
 
 With ``--trajectory`` the two trees solve ``paper-box-mu0.6`` instead (issue 13's trajectory target),
 with its warm starts: the drivers alone (``run_kernels(..., warm=True)``) and ``solve_mvf_fast``, per

@@ -4,11 +4,13 @@ import numpy as np
 import pytest
 
 from polypus.bench import _batched, scenario_problem
+from polypus.mvf.clarabel import solve_mvf_clarabel
 from polypus.mvf.fast.active_set import CLASSIFY_RTOL, classify, warm_work
-from polypus.mvf.fast.api import run_kernels
+from polypus.mvf.fast.api import fast_path_stats, run_kernels, solve_mvf_fast
 from polypus.mvf.fast.continuation import (FIRST_LANES, RUN_LANES, _certify_lanes, certify_primal,
                                            continuation_operator, continue_run, run_work)
 from polypus.mvf.fast.drivers import CONTINUED, WARM
+from polypus.mvf.fast.geometry import reduce_geometry
 from polypus.mvf.fast.warm import warm_step
 
 
@@ -147,3 +149,21 @@ def test_the_lanes_certificate_is_each_steps_certificate(box):
         assert verdict[l] == float(certify_primal(A, m, bs[l], K, xs[l], y)), (l, kind[l])
         np.testing.assert_allclose(axr.reshape(6, R)[:, l], A @ xs[l], rtol=0, atol=1e-14)
     assert verdict[kind == 0].all() and not verdict[kind != 0].any()
+
+
+def test_runs_on_a_rank_deficient_grasp_agree_with_clarabel():
+    """Four cups on a line (rank 5: no moment about the line): the runs carry the trajectory, with the rows
+    past the rank out of every sum, and every step agrees with Clarabel."""
+    K = 4
+    p = np.column_stack([np.linspace(-0.1, 0.1, K), np.zeros(K), np.zeros(K)])
+    n = np.tile([0.0, 0.0, 1.0], (K, 1))
+    assert reduce_geometry(p, n, 0.5).m == 5
+    t = np.linspace(0.0, 1.0, 3000)
+    w = np.zeros((len(t), 6))
+    w[:, 0] = 0.5 * np.cos(2 * t)
+    w[:, 2] = -9.81 * (1 + 0.3 * np.sin(3 * t))
+    w[:, 4] = 0.05 * np.sin(5 * t)
+    fast, ref = solve_mvf_fast(p, n, 0.5, w, threads=1), solve_mvf_clarabel(p, n, 0.5, w)
+    assert fast.feasible.all() and ref.feasible.all()
+    np.testing.assert_allclose(fast.mvf_N, ref.mvf_N, rtol=1e-8, atol=1e-8)
+    assert fast_path_stats(p, n, 0.5, w)["continued"] >= 0.99 * len(t)
