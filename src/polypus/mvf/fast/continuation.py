@@ -140,7 +140,7 @@ def run_work(K):
 
 @nb.njit(**KERNEL)
 def continue_run(A, m, b, bnorm, geo, skip, g, K, t, stop, bn0, xp, ax, y, G, work, way, X, Y, status, iters, path):
-    """Steps ``t, t + 1, ...`` of grasp ``g`` by the continuation, ``RUN_LANES`` at a time, while certified.
+    """Steps ``t, t + 1, ...`` of grasp ``g`` by the continuation, many at a time, while they are certified.
 
     The previous step's forces ``xp`` (wrench norm ``bn0``, ``ax = A xp``)
     split into the part the active rows fix and the rest, ``z = xp - G^T A xp``
@@ -151,12 +151,14 @@ def continue_run(A, m, b, bnorm, geo, skip, g, K, t, stop, bn0, xp, ax, y, G, wo
 
         x_t = (bn0 / bnorm_t) z + G^T b_t,
 
-    the very forces the steps taken one by one give, without the rounding
-    they pass on from step to step. So the steps of a run are independent:
-    ``RUN_LANES`` of them are formed and certified side by side, lanes
-    innermost (:data:`.lane_state.U`'s indexing), each with the whole primal
-    certificate of :func:`certify_forces` (the dual, unchanged, is
-    certified already). ``work``: :func:`run_work`.
+    the forces the steps taken one by one give (to rounding), without the
+    rounding they pass on from step to step. So the steps of a run are
+    independent: blocks of them (``FIRST_LANES``, then twice as many after
+    each block certified in full, up to ``RUN_LANES``) are formed and
+    certified side by side, lanes innermost (:data:`.lane_state.U`'s
+    indexing), each with the whole primal certificate of
+    :func:`certify_forces` (the dual, unchanged, is certified already).
+    ``work``: :func:`run_work`.
 
     The certified steps are stored (``path`` ``way``) and ``xp``, ``ax``
     become the last one's. Returns the first step not solved: a presolved
@@ -266,7 +268,7 @@ def _certify_lanes(A, m, K, y, xr, br, axr, lr, nl):
 
 @nb.njit(**KERNEL)
 def refine_step(A, m, b, K, cls, fvact, x, y, rows, ww):
-    """Second and third tries of a step :func:`continue_step` missed: the multipliers projected again.
+    """Second and third tries of a step :func:`continue_run` missed: the multipliers projected again.
 
     ``x`` holds the previous forces rescaled to this step. Each try takes
     the multipliers nearest to them that balance ``b`` with the factorisation

@@ -2,8 +2,8 @@
 
 The first call of each kernel in a process either loads its machine code from
 numba's cache (:mod:`polypus.numba_cache`; well under a second) or compiles it
-(on this project's 2-core machine, in a slow spell: about 62 processor-seconds
-for the trajectory path, about 100 for every path). :func:`kernels_compiled` tells which one the next
+(on this project's 2-core machine, by how busy its host is: 58-80 processor-seconds
+for the trajectory path, 100-120 for every path). :func:`kernels_compiled` tells which one the next
 trajectory solve will do, so that a small job can choose Clarabel instead of
 paying the compile (:func:`polypus.mvf.registry.solver_for_job`), and
 :func:`compile_kernels` compiles every path at a time of the user's choosing
