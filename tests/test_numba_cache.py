@@ -132,3 +132,25 @@ def test_a_second_process_loads_the_kernel_that_the_first_compiled(tmp_path):
     assert digest.name == f"geometry-{numba_cache.package_digest(numba_cache.PACKAGE / 'geometry')}"
     assert any(f.suffix == ".nbi" for f in digest.iterdir())
     assert second.stdout.split()[-1] == "1"  # loaded
+
+
+def test_an_absent_or_empty_kernel_directory_says_nothing_is_compiled(monkeypatch, tmp_path):
+    """may_hold_kernels answers from the digest's directory alone: False where it is absent or holds no
+    index, True once an index is there (then numba itself is asked which kernels it holds)."""
+    monkeypatch.setenv("NUMBA_CACHE_DIR", str(tmp_path))
+    fast = numba_cache.PACKAGE / "mvf" / "fast"
+    assert not numba_cache.may_hold_kernels(fast)
+    d = numba_cache.kernel_directory(fast / "drivers.py")
+    d.mkdir(parents=True)
+    assert not numba_cache.may_hold_kernels(fast)
+    (d / "drivers.solve_chunk-58.py311.nbi").write_bytes(b"")
+    assert numba_cache.may_hold_kernels(fast)
+
+
+def test_a_small_auto_job_on_a_fresh_machine_takes_clarabel_without_importing_numba(tmp_path):
+    """On a machine with no kernel cached, `polypus reproduce`'s choice costs no numba import (about 1.4 s)."""
+    code = ("import sys; from polypus.mvf.registry import solver_for_job; "
+            "print(solver_for_job('auto', 1000), 'numba' in sys.modules)")
+    env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path))
+    out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True)
+    assert out.stdout.split() == ["clarabel", "False"]

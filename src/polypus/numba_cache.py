@@ -115,6 +115,21 @@ def prune(current: Path, keep: int = KEEP, in_use_s: float = IN_USE_s) -> list[P
     return removed
 
 
+def may_hold_kernels(package: Path) -> bool:
+    """Whether the cache directory of ``package``'s kernels (these sources) holds any index, without numba.
+
+    False: nothing of these sources is compiled on this machine (no directory for their digest, or no
+    index in it; or numba, llvmlite or NumPy is not installed), and numba need not be imported to
+    know it (about 1.4 s on the 2-core machine). True: some kernel is, and :func:`compiled_here`
+    must be asked which.
+    """
+    try:
+        directory = kernel_directory(package / "__init__.py")
+    except metadata.PackageNotFoundError:
+        return False
+    return directory is not None and directory.is_dir() and any(directory.glob("*.nbi"))
+
+
 @cache
 def _prepare(directory: Path) -> bool:
     """Make ``directory`` (pruning its package's old digests when it is new) and check it is writable."""

@@ -17,10 +17,12 @@ that model (:class:`~polypus.contact.ContactSettings`) is solved by
 
 from __future__ import annotations
 
+from pathlib import Path
 from typing import Callable, Sequence
 
 import numpy as np
 
+from .. import numba_cache
 from ..contact import ContactSettings, solve_contact
 from ..defaults import AUTO_COMPILE_MIN_STEPS, DEFAULT_SOLVER
 from ..exceptions import CannotHoldError, InputError
@@ -28,6 +30,8 @@ from .problem import MVFSolution
 
 #: Names a caller may pass (``"auto"`` included).
 SOLVER_NAMES = ("auto", "fast", "clarabel", "reference")
+#: The fast solver's package (its kernels' cache directory is keyed on these sources).
+FAST_PACKAGE = Path(__file__).resolve().parent / "fast"
 
 
 def _fast_module():
@@ -64,8 +68,12 @@ def solver_for_job(name: str, steps: int) -> str:
     costs about as much as :data:`~polypus.defaults.AUTO_COMPILE_MIN_STEPS`
     steps of Clarabel; a smaller job takes Clarabel (certified the same way,
     within its 1e-8 tolerances of the fast solver's answers) and leaves the
-    kernels uncompiled. A named solver is never changed.
+    kernels uncompiled. A named solver is never changed. Where no kernel of these sources is cached
+    at all (:func:`polypus.numba_cache.may_hold_kernels`: a fresh machine), the small job's answer
+    is Clarabel without importing numba.
     """
+    if name == "auto" and steps < AUTO_COMPILE_MIN_STEPS and not numba_cache.may_hold_kernels(FAST_PACKAGE):
+        return "clarabel"
     concrete = resolve_solver(name)
     if name != "auto" or concrete != "fast" or steps >= AUTO_COMPILE_MIN_STEPS:
         return concrete
