@@ -1,6 +1,9 @@
 """The solver registry: names, and what "auto" stands for (issue 13: no compile for a small job)."""
 
 import json
+import os
+import subprocess
+import sys
 
 import pytest
 from typer.testing import CliRunner
@@ -80,3 +83,18 @@ def test_reproduce_says_its_solver_before_it_solves(not_compiled, tmp_path):
     said = runner.invoke(app, ["reproduce", "--out", str(tmp_path)])
     assert said.exit_code == 0, said.output
     assert said.output.index("solver auto: Clarabel for these 23,548 steps") < said.output.index("polypus vs the paper")
+
+
+def test_a_small_solve_on_a_fresh_machine_never_imports_numba(tmp_path):
+    """`polypus solve` of a small job with no kernel cached: Clarabel, the line that says why, and no numba
+    import at all (the choice and the line are made without it: about 1.4 s of a fresh `make run`)."""
+    code = ("import atexit, sys\n"
+            "atexit.register(lambda: print('numba imported:', 'numba' in sys.modules, file=sys.stderr))\n"
+            "sys.argv = ['polypus', 'solve', 'paper-box-T0.6', '--dt', '0.01']\n"
+            "from polypus.cli import main\n"
+            "main()\n")
+    env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path), COLUMNS="200")
+    out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, timeout=300)
+    assert out.returncode == 0, out.stderr
+    assert "solver auto: Clarabel for these 65 steps" in out.stdout
+    assert "numba imported: False" in out.stderr

@@ -10,7 +10,7 @@ from rich.table import Table
 
 from ..defaults import DEFAULT_SOLVER, PROGRESS_CHUNK_STEPS
 from ..files.export import write_series_csv
-from ..mvf.registry import resolve_solver, solver_for_job
+from ..mvf.registry import fast_installed, solver_for_job
 from ..pipeline import prepare, solve_prepared
 from ..scenario.build import with_contact_model
 from ..scenario.files import builtin_names, load_scenario
@@ -81,7 +81,7 @@ def _say_solver(requested: str, used: str, steps: int) -> None:
     """One line where "auto" took Clarabel because the fast kernels are not compiled on this machine,
     or where the fast solver is about to compile."""
     note_compile(used)
-    if requested == "auto" and used == "clarabel" and resolve_solver("auto") == "fast":
+    if requested == "auto" and used == "clarabel" and fast_installed():
         console.print(f"solver auto: Clarabel for these {steps:,} steps (the fast solver is not compiled on this "
                       "machine and would take longer to compile; `polypus cache --compile` compiles it)",
                       highlight=False, soft_wrap=True)

@@ -17,6 +17,7 @@ that model (:class:`~polypus.contact.ContactSettings`) is solved by
 
 from __future__ import annotations
 
+import importlib.util
 from pathlib import Path
 from typing import Callable, Sequence
 
@@ -32,6 +33,11 @@ from .problem import MVFSolution
 SOLVER_NAMES = ("auto", "fast", "clarabel", "reference")
 #: The fast solver's package (its kernels' cache directory is keyed on these sources).
 FAST_PACKAGE = Path(__file__).resolve().parent / "fast"
+
+
+def fast_installed() -> bool:
+    """Whether numba, the fast solver's one extra dependency, is installed (found, not imported: a second)."""
+    return importlib.util.find_spec("numba") is not None
 
 
 def _fast_module():
