@@ -121,7 +121,8 @@ def may_hold_kernels(package: Path) -> bool:
     False: nothing of these sources is compiled on this machine (no directory for their digest, or no
     index in it; or numba, llvmlite or NumPy is not installed), and numba need not be imported to
     know it (about 1.4 s on the 2-core machine). True: some kernel is, and :func:`compiled_here`
-    must be asked which.
+    must be asked which. Where the root is not writable, numba files the kernels itself, elsewhere:
+    this says False there too (a small job then takes Clarabel, as before they were compiled).
     """
     try:
         directory = kernel_directory(package / "__init__.py")

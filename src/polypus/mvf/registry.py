@@ -36,7 +36,8 @@ FAST_PACKAGE = Path(__file__).resolve().parent / "fast"
 
 
 def fast_installed() -> bool:
-    """Whether numba, the fast solver's one extra dependency, is installed (found, not imported: a second)."""
+    """Whether numba, the fast solver's one extra dependency, is installed (looked up, not imported: its
+    import takes over a second)."""
     return importlib.util.find_spec("numba") is not None
 
 
