@@ -35,28 +35,27 @@ def box():
     return dict(batch=batch, X=X, path=path, A=A, m=m, K=K, g=g, x1=x.copy(), y=y, G=ww.G.copy(), ax1=ww.ax.copy())
 
 
-def _run(box, start, stop, skip=None, geo=None, b=None):
-    """continue_run from step ``start - 1``'s forces (the warm step 1); its results, state and return."""
+def _run(box, stop, skip=None, geo=None, b=None):
+    """continue_run from step 2, on the forces of the warm step 1; its results, state and return."""
     batch = box["batch"]
     N, n = len(batch.geo), 1 + 3 * box["K"]
     X, Y = np.full((N, n), np.nan), np.full((N, 6), np.nan)
     status, iters, path = np.full(N, -9), np.full(N, -9), np.full(N, -1)
-    assert start == 2, "the state is step 1's"
     xp, ax = box["x1"].copy(), box["ax1"].copy()
-    done = continue_run(box["A"], box["m"], batch.b if b is None else b, batch.bnorm,
+    done, missed = continue_run(box["A"], box["m"], batch.b if b is None else b, batch.bnorm,
                         batch.geo if geo is None else geo, (batch.pre_status >= 0) if skip is None else skip, 0, box["K"],
-                        start, stop, batch.bnorm[1], xp, ax, box["y"], box["G"], run_work(box["K"]), CONTINUED,
+                        2, stop, batch.bnorm[1], xp, ax, box["y"], box["G"], run_work(box["K"]), CONTINUED,
                         X, Y, status, iters, path)
-    return done, X, Y, status, path, xp, ax
+    return done, missed, X, Y, status, path, xp, ax
 
 
 def test_a_run_gives_the_forces_of_the_steps_taken_one_by_one(box):
     """x_t = f x_{t-1} + G^T (b_t - f A x_{t-1}) step after step (f the ratio of the wrench norms) and the run's
     closed form from one previous step agree to rounding; every step of the run is certified and stored."""
     batch, A, G = box["batch"], box["A"], box["G"]
-    done, X, Y, status, path, xp, ax = _run(box, 2, 400)
-    # The run ends where the drivers left the continuation too: step 101 needs the warm path.
-    assert done == 101 and box["path"][101] != CONTINUED
+    done, missed, X, Y, status, path, xp, ax = _run(box, 400)
+    # The run ends where the drivers left the continuation too: step 101 fails its certificate.
+    assert done == 101 and missed and box["path"][101] != CONTINUED
     stop = done
     x = box["x1"].copy()
     for t in range(2, stop):
@@ -82,9 +81,9 @@ _EDGES = [2 + FIRST_LANES * (2 ** k - 1) for k in range(1, 4)]
 def test_a_run_ends_at_stop_whatever_its_blocks(box, stop):
     """The blocks double from FIRST_LANES to RUN_LANES lanes: a run ends at ``stop`` wherever it falls in them."""
     assert _EDGES[-1] + 1 < 101  # all within the box's first run
-    done, X, _, _, path, xp, _ = _run(box, 2, stop)
-    full = _run(box, 2, 400)[1]
-    assert done == stop
+    done, missed, X, _, _, path, xp, _ = _run(box, stop)
+    full = _run(box, 400)[2]
+    assert done == stop and not missed
     assert (path[2:stop] == CONTINUED).all() and (path[stop:] == -1).all()
     np.testing.assert_array_equal(X[2:stop], full[2:stop])  # the same anchor: the very same forces
     np.testing.assert_array_equal(xp, X[stop - 1])
@@ -94,12 +93,12 @@ def test_a_run_stops_at_a_presolved_step_and_at_another_grasp(box):
     batch = box["batch"]
     skip = batch.pre_status >= 0
     skip[57] = True
-    done, X, _, _, path, _, _ = _run(box, 2, 400, skip=skip)
-    assert done == 57 and (path[2:57] == CONTINUED).all() and path[57] == -1 and np.isnan(X[57]).all()
+    done, missed, X, _, _, path, _, _ = _run(box, 400, skip=skip)
+    assert done == 57 and not missed and (path[2:57] == CONTINUED).all() and path[57] == -1 and np.isnan(X[57]).all()
     geo = batch.geo.copy()
     geo[73:] = 1
-    done, _, _, _, path, _, _ = _run(box, 2, 400, geo=geo)
-    assert done == 73 and (path[73:] == -1).all()
+    done, missed, _, _, _, path, _, _ = _run(box, 400, geo=geo)
+    assert done == 73 and not missed and (path[73:] == -1).all()
 
 
 def test_a_step_whose_certificate_fails_ends_the_run_with_the_state_of_the_step_before(box):
@@ -107,15 +106,15 @@ def test_a_step_whose_certificate_fails_ends_the_run_with_the_state_of_the_step_
     batch, A = box["batch"], box["A"]
     b = batch.b.copy()
     b[41] = -b[41]
-    done, X, _, _, path, xp, ax = _run(box, 2, 400, b=b)
-    assert done == 41
+    done, missed, X, _, _, path, xp, ax = _run(box, 400, b=b)
+    assert done == 41 and missed
     assert (path[2:41] == CONTINUED).all() and path[41] == -1 and np.isnan(X[41:]).all()
     np.testing.assert_array_equal(xp, X[40])
     np.testing.assert_allclose(ax, A @ X[40], rtol=0, atol=1e-14)
     # Failing at the run's first step: nothing stored, the state as it was.
     b[2] = -b[2]
-    done, X, _, _, path, xp, ax = _run(box, 2, 400, b=b)
-    assert done == 2 and (path == -1).all()
+    done, missed, X, _, _, path, xp, ax = _run(box, 400, b=b)
+    assert done == 2 and missed and (path == -1).all()
     np.testing.assert_array_equal(xp, box["x1"])
     np.testing.assert_array_equal(ax, box["ax1"])
 

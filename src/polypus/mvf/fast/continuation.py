@@ -161,9 +161,10 @@ def continue_run(A, m, b, bnorm, geo, skip, g, K, t, stop, bn0, xp, ax, y, G, wo
     ``work``: :func:`run_work`.
 
     The certified steps are stored (``path`` ``way``) and ``xp``, ``ax``
-    become the last one's. Returns the first step not solved: a presolved
-    step, another grasp, ``stop``, or the first step whose certificate
-    failed (the driver's other tries take it from there).
+    become the last one's. Returns ``(t, missed)``: the first step not
+    solved, and whether its certificate failed (the driver's other tries
+    take it from there) rather than the run ending at a presolved step,
+    another grasp or ``stop``.
     """
     z, xr, br, axr, cr, lr = work
     n = 1 + 3 * K
@@ -217,9 +218,9 @@ def continue_run(A, m, b, bnorm, geo, skip, g, K, t, stop, bn0, xp, ax, y, G, wo
                 ax[r] = axr[U(r * R + last)]
         t += solved
         if solved < cnt:
-            break
+            return t, True
         lanes = min(2 * lanes, R)
-    return t
+    return t, False
 
 
 @nb.njit(**KERNEL)

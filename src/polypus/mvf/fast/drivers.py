@@ -106,14 +106,13 @@ def solve_chunk(steps, K, warm, start, stop, out):
         if have and g == prev_g:
             # y is the previous step's: only the forces change
             if rows > 0:  # the continuation, as far as its steps are certified
-                done = continue_run(A, m, b, bnorm, geo, skip, g, K, t, stop, prev_bn, xp, ax, y, G, rw, CONTINUED,
-                                    X, Y, status, iters, path)
+                done, missed = continue_run(A, m, b, bnorm, geo, skip, g, K, t, stop, prev_bn, xp, ax, y, G, rw,
+                                            CONTINUED, X, Y, status, iters, path)
                 if done > t:
                     prev_bn = bnorm[done - 1]
-                # The step that ended the run: presolved, another grasp or the end (looked at afresh), or one
-                # whose certificate failed (on to the other tries).
-                missed = done < stop and not skip[done] and geo[done] == g
                 t = done
+                # The step that ended the run: one whose certificate failed goes on to the other tries; a
+                # presolved step, another grasp or the end is looked at afresh.
                 if not missed:
                     continue
             f = prev_bn / bnorm[t]
