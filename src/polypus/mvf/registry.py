@@ -79,11 +79,11 @@ def solver_for_job(name: str, steps: int) -> str:
     at all (:func:`polypus.numba_cache.may_hold_kernels`: a fresh machine), the small job's answer
     is Clarabel without importing numba.
     """
-    if name == "auto" and steps < AUTO_COMPILE_MIN_STEPS and not numba_cache.may_hold_kernels(FAST_PACKAGE):
+    if name != "auto" or steps >= AUTO_COMPILE_MIN_STEPS:
+        return resolve_solver(name)
+    # A small "auto" job: the fast solver only where its kernels are compiled here (first, without numba).
+    if not numba_cache.may_hold_kernels(FAST_PACKAGE) or resolve_solver(name) != "fast":
         return "clarabel"
-    concrete = resolve_solver(name)
-    if name != "auto" or concrete != "fast" or steps >= AUTO_COMPILE_MIN_STEPS:
-        return concrete
     from .fast.readiness import kernels_compiled
 
     return "fast" if kernels_compiled() else "clarabel"

@@ -96,9 +96,7 @@ def _chunk_bounds(geo: np.ndarray, threads: int, min_chunk: int = 256) -> np.nda
     """
     N = len(geo)
     length = max(min_chunk, -(-N // max(threads, 1)))
-    if length >= N:  # one chunk (one thread, or a short trajectory): no set of bounds to build
-        return np.array([0, N] if N else [0], dtype=np.int64)
-    return np.array(sorted(set(range(0, N, length)) | {N}), dtype=np.int64)
+    return np.array([*range(0, N, length), N], dtype=np.int64)  # the starts, distinct and below N, then N
 
 
 def _steps(batch: _Batch) -> Steps:
