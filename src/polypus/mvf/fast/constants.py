@@ -52,6 +52,13 @@ TOL_GAP = 1e-10
 TOL_INFEAS = 1e-9
 TOL_REDUCED = 1e-6
 MAX_ITER = 60
+#: Fraction of the step to the cones' boundary that an interior-point iteration takes:
+#: ``STEP_MIN + (STEP_MAX - STEP_MIN) a``, ``a`` the predictor's step (at most 1). An adaptive
+#: rule like SDPT3's ``0.9 + 0.09 min(alpha_p, alpha_d)`` (Toh, Todd and Tutuncu 1999), with a
+#: ceiling nearer 1: a fixed 0.99 caps the fall of the complementarity at 100x an iteration where
+#: the step is held by the boundary, and a fixed 0.995 or 0.999 left more problems stuck near it.
+STEP_MIN = 0.9
+STEP_MAX = 0.999999
 #: Iterative refinement of each Newton direction: at most this many steps,
 #: until the KKT residual is below this fraction of the right-hand side.
 MAX_REFINE = 2

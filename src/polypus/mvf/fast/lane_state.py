@@ -94,6 +94,7 @@ class Work(NamedTuple):
     rk: np.ndarray  # (L,) kappa-tau complementarity right-hand side
     eta: np.ndarray  # (L,) 1 (predictor) or 1 - sigma (corrector)
     sigma: np.ndarray  # (L,) centring
+    fraction: np.ndarray  # (L,) fraction of the step to the cones' boundary taken (from the predictor's step)
     den: np.ndarray  # (L,) Schur complement of the dtau column
     kt: np.ndarray  # (L,) kappa / tau
     step: np.ndarray  # (L,) step length
@@ -117,7 +118,7 @@ def lane_workspace(K: int) -> tuple:
     res = Residuals(f(6, L), f(n, L), f(L), f(L), f(L), f(L), f(L), f(L), f(L), np.full(L, -1, dtype=np.int64))
     dirs = tuple(Direction(f(n, L), f(6, L), f(L)) for _ in range(2))  # the dtau column, the step
     wk = Work(f(n, L), f(6, L), f(L), f(n, L), f(n, L), f(n, L), f(n, L), f(n, L), f(n, L), f(L), f(L), o(L), f(L),
-              o(L), f(L), f(L))
+              f(L), o(L), f(L), f(L))
     return lanes, sc, res, dirs, wk
 
 
