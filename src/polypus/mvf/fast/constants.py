@@ -59,6 +59,10 @@ MAX_ITER = 60
 #: the step is held by the boundary, and a fixed 0.995 or 0.999 left more problems stuck near it.
 STEP_MIN = 0.9
 STEP_MAX = 0.999999
+#: Mehrotra's centring ``sigma = (1 - a)^CENTRING_POWER``, ``a`` the predictor's step. With the step
+#: rule above, the square took 7.33 iterations a problem on the cold 6-cup set, the usual cube 7.53
+#: and the power 1.5 7.45 (8.74, 8.82 and 8.82 on the 10^4-problem agreement set).
+CENTRING_POWER = 2
 #: Iterative refinement of each Newton direction: at most this many steps,
 #: until the KKT residual is below this fraction of the right-hand side.
 MAX_REFINE = 2

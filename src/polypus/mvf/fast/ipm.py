@@ -30,9 +30,9 @@ import numba as nb
 import numpy as np
 
 from .cones import _apply_W, _lam_div, _max_step, _nt_scaling, _soc_margin
-from .constants import (FALLBACK, INFEAS_INACC, INFEASIBLE, JIT, KERNEL, MAX_ITER, MAX_ITERATIONS, MAX_REFINE, NUMERICAL,
-                        OPTIMAL, OPTIMAL_INACC, REFINE_RTOL, STEP_MAX, STEP_MIN, TOL_FEAS, TOL_GAP, TOL_INFEAS,
-                        TOL_REDUCED)
+from .constants import (CENTRING_POWER, FALLBACK, INFEAS_INACC, INFEASIBLE, JIT, KERNEL, MAX_ITER, MAX_ITERATIONS,
+                        MAX_REFINE, NUMERICAL, OPTIMAL, OPTIMAL_INACC, REFINE_RTOL, STEP_MAX, STEP_MIN, TOL_FEAS,
+                        TOL_GAP, TOL_INFEAS, TOL_REDUCED)
 from .linalg import (KktFactor, RefineWork, _matvec, _rmatvec, form_cholesky, form_qr, kkt_factor, kkt_refine, kkt_solve,
                      reduced_kkt, refine_work)
 from .minmax import larger, smaller
@@ -197,8 +197,8 @@ def newton_step(A, m, b, K, x, y, s, tau, kap, rg, mu, w, cholesky):
     """Scale, factor, predict, correct and step; returns ``(tau, kappa, ok)`` (``ok`` False: numerical failure).
 
     The step is the fraction ``STEP_MIN + (STEP_MAX - STEP_MIN) a`` of the corrector's step to the
-    boundary, ``a`` the predictor's (:data:`.constants.STEP_MIN`). Against a fixed 0.99, this kernel
-    alone takes 8.33 iterations instead of 9.41 on the benchmark's cold 6-cup set.
+    boundary, ``a`` the predictor's (:data:`.constants.STEP_MIN`), and the centring ``(1 - a)^2``
+    (:data:`.constants.CENTRING_POWER`), as in the lock-step kernel.
     """
     n = 1 + 3 * K
     kkt = w.kkt
@@ -220,7 +220,7 @@ def newton_step(A, m, b, K, x, y, s, tau, kap, rg, mu, w, cholesky):
         w.q[j] = -w.lam[j]
     dtau, dkap, amax = _direction(A, m, b, K, x, s, tau, kap, 1.0, -tau * kap, rg, w, den, cholesky)
     a_aff = smaller(1.0, amax)
-    sigma = (1.0 - a_aff) ** 3
+    sigma = (1.0 - a_aff) ** CENTRING_POWER
     _apply_W(w.dx, w.Wdxa, K, kkt.vv, kkt.et)
     # Mehrotra corrector.
     _corrector_target(K, sigma, mu, w)
