@@ -53,7 +53,6 @@ class WarmWork(NamedTuple):
     x_prev: np.ndarray  # (n,) previous step's solution (primal)
     y_prev: np.ndarray  # (6,) and dual
     x_try: np.ndarray  # (n,) candidate forces of the continuation
-    Q: np.ndarray  # (n, 6) M^T (M M^T)^+ of the factorised active rows (p x m used)
     G: np.ndarray  # (6, n) the continuation's map from the wrench residual to the forces (m x n used)
     ax: np.ndarray  # (6,) A x of the latest certified forces
 
@@ -68,7 +67,7 @@ def warm_work(K):
                     np.zeros((n, 6)), np.empty(n),
                     np.ones(k), np.empty(n), np.zeros((6, 6)), np.empty(6), np.empty(6), np.empty(6), np.empty(6),
                     np.zeros((q, q)), np.zeros((q, q)), np.empty(q), np.empty(q), np.empty(q), np.empty(q),
-                    np.empty(n), np.zeros(6), np.empty(n), np.zeros((n, 6)), np.zeros((6, n)), np.zeros(6))
+                    np.empty(n), np.zeros(6), np.empty(n), np.zeros((6, n)), np.zeros(6))
 
 
 @nb.njit(**KERNEL)

@@ -99,7 +99,7 @@ def continuation_operator(A, m, K, cls, fvact, x, y, rows, ww):
     ``M`` (``rows`` active rows) and its factorisation are ``ww``'s, at the
     dual point ``y``; ``D`` is :func:`.multipliers.forces` at ``y``.
     """
-    Mt, Q, G, v6, z6, lam = ww.Mt, ww.Q, ww.G, ww.v6, ww.z6, ww.r
+    Mt, G, v6, z6, lam = ww.Mt, ww.G, ww.v6, ww.z6, ww.r
     n = 1 + 3 * K
     for c in range(m):
         for r in range(m):

@@ -210,7 +210,7 @@ def factor_normal(lanes, K, sc):
 
 @nb.njit(**KERNEL)
 def _accumulate_cones(lanes, K, sc):
-    A, pad = lanes.A, lanes.pad
+    A = lanes.A
     B, Lf, v, ei = sc.B, sc.L, sc.v, sc.ei
     L = LANES
     for k in range(K):
@@ -267,7 +267,7 @@ def _accumulate_cones(lanes, K, sc):
 
 @nb.njit(**KERNEL)
 def _cholesky(sc):
-    B, Lf, v, e, ok = sc.B, sc.L, sc.v, sc.e, sc.ok
+    Lf, ok = sc.L, sc.ok
     L = LANES
     # Cholesky, unrolled (6 x 6); the diagonal keeps 1 / L_jj.
     for l in range(L):
