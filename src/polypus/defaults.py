@@ -34,10 +34,13 @@ ATMOSPHERE_KPA = 101.325
 DEFAULT_SOLVER = "auto"
 #: Steps from which a job whose solver is "auto" compiles the fast solver's kernels when
 #: they are not compiled on this machine yet (:func:`polypus.mvf.registry.solver_for_job`);
-#: smaller jobs take Clarabel. Break-even: compiling the trajectory kernels costs about
-#: 28 s on an idle core (`python benchmarks/bench_solver.py`, "cold start"), Clarabel about
-#: 180 us a step along a trajectory (the paper scenarios: 4.5 s for 24,762 steps), so
-#: 28 s / 180 us = 155,000 steps.
+#: smaller jobs take Clarabel. Set when compiling the trajectory kernels cost about 28 s and
+#: Clarabel about 180 us a step along a trajectory (the paper scenarios: 4.5 s for 24,762
+#: steps): 28 s / 180 us = 155,000 steps. The kernels have grown since: the compile now
+#: takes 58-80 s (`python benchmarks/bench_solver.py`, "cold start"; 63 s in a quiet hour,
+#: with Clarabel at 140 us a 6-cup and 294 us a 12-cup step), so one job breaks even at
+#: 200,000-450,000 steps. The threshold stays below that: the compile is paid once per
+#: machine (numba's cache), and every later job on the machine gets the fast solver.
 AUTO_COMPILE_MIN_STEPS = 150_000
 
 #: Contact model of the sizing commands (size, fastest, robust, worst-case) where neither the

@@ -1,10 +1,11 @@
 """Iteration counts of the interior-point kernels on the benchmark's cold 6-cup problems.
 
 Counts, not times: a problem's iterations are set by the arithmetic (rounding moves a few
-problems by an iteration), so these bounds, with room to spare, hold on any machine. They guard the step rule and the centring
-(:data:`polypus.mvf.fast.constants.STEP_MIN`, :data:`~polypus.mvf.fast.constants.CENTRING_POWER`):
-with the fixed fraction 0.99 to the boundary and the cube that they replaced, the lock-step kernel
-took 8.63 iterations a problem on this set and the QR kernel 9.41 (now 7.33 and 8.15).
+problems by an iteration), so these bounds, with room to spare, hold on any machine. They
+guard the step rule and the centring (:data:`polypus.mvf.fast.constants.STEP_MIN`,
+:data:`~polypus.mvf.fast.constants.CENTRING_POWER`): with the fixed fraction 0.99 to the
+boundary and the cube that they replaced, the lock-step kernel took 8.63 iterations a problem
+on this set and the QR kernel 9.41 (now 7.33 and 8.15).
 """
 
 from __future__ import annotations
