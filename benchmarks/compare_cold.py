@@ -99,8 +99,7 @@ def main() -> None:
     for src in (args.old_src, args.new_src):
         if not os.path.isdir(os.path.join(src, "polypus")):
             ap.error(f"{src}: no polypus package in this folder (give a tree's src folder)")
-    # Both processes on one core: on two cores of a shared host one tree could sit on the slower core
-    # for the whole comparison (the order bias of earlier comparisons).
+    # Both processes on one core (why: the module's docstring).
     cpu = min(os.sched_getaffinity(0)) if args.cpu is None else args.cpu
 
     def pin() -> None:
